@@ -1,0 +1,1 @@
+"""Benchmarks for nodegraph-morph (run with ``python -m bench``)."""

@@ -1,0 +1,293 @@
+"""The ``nodegraph-morph`` command line: eval, bake, validate, info, edit.
+
+Errors print one clear line on stderr (``--debug`` shows the traceback) and
+exit with status 1; usage errors exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from nodegraph_morph import registry
+from nodegraph_morph.bake import SEQUENCE_FORMATS, bake, parse_frames
+from nodegraph_morph.errors import GraphFileError, NodeComputeError, NodegraphError
+from nodegraph_morph.fileformat import load
+from nodegraph_morph.graph import Graph
+from nodegraph_morph.meshio import WRITE_FORMATS, write_mesh
+from nodegraph_morph.types import Mesh
+
+__all__ = ["main", "build_parser"]
+
+
+class CliError(Exception):
+    """A user-facing failure with a one-line message."""
+
+
+# -- progress bar -------------------------------------------------------------------
+class ProgressBar:
+    """A one-line progress bar on a terminal; a final summary line otherwise."""
+
+    def __init__(self, total: int, label: str, stream: TextIO | None = None) -> None:
+        self.total = total
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
+        self.t0 = time.perf_counter()
+
+    def __call__(self, done: int, total: int, frame: float) -> None:
+        elapsed = time.perf_counter() - self.t0
+        rate = done / elapsed if elapsed > 0 else 0.0
+        if self.tty:
+            width = 30
+            filled = int(width * done / max(total, 1))
+            bar = "#" * filled + "-" * (width - filled)
+            self.stream.write(
+                f"\r{self.label} [{bar}] {done}/{total} frame {frame:g}  {rate:6.1f} fps"
+            )
+            if done == total:
+                self.stream.write("\n")
+            self.stream.flush()
+        elif done == total:
+            self.stream.write(f"{self.label}: {done}/{total} frames, {rate:.1f} fps\n")
+
+
+# -- commands ------------------------------------------------------------------------
+def _load(path: str) -> Graph:
+    return load(path)
+
+
+def _pick_node(graph: Graph, name: str | None):
+    return graph.default_output() if name is None else graph.node(name)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    graph = _load(args.graph)
+    node = _pick_node(graph, args.node)
+    frame = graph.settings.frame_start if args.frame is None else args.frame
+    out = Path(args.output)
+    if out.suffix.lower() not in WRITE_FORMATS:
+        raise CliError(f"-o {out}: the extension must be one of {', '.join(WRITE_FORMATS)}")
+    mesh = graph.evaluate(node, frame=frame, copy=False)
+    if not isinstance(mesh, Mesh):
+        raise CliError(f"node '{node.name}' does not output a mesh")
+    write_mesh(mesh, out)
+    for warning in graph.warnings(node):
+        print(f"warning: node '{node.name}': {warning}", file=sys.stderr)
+    print(
+        f"wrote {out} ({mesh.vertex_count} vertices, {mesh.face_count} faces) "
+        f"from '{node.name}' at frame {frame:g}"
+    )
+    if args.stats and graph.last_stats is not None:
+        print(graph.last_stats.summary())
+    return 0
+
+
+def cmd_bake(args: argparse.Namespace) -> int:
+    graph = _load(args.graph)
+    node = _pick_node(graph, args.node)
+    try:
+        frames = parse_frames(args.frames) if args.frames else None
+    except ValueError as exc:
+        raise CliError(f"--frames: {exc}") from None
+    if frames is None:
+        from nodegraph_morph.bake import FrameRange
+
+        frames = FrameRange(graph.settings.frame_start, graph.settings.frame_end)
+    frame_list = frames.frames()
+    bar = ProgressBar(len(frame_list), f"bake {node.name}")
+    t0 = time.perf_counter()
+    written = bake(graph, frame_list, args.output, node=node, format=args.format, progress=bar)
+    seconds = time.perf_counter() - t0
+    print(f"wrote {len(written)} {args.format} files to {args.output} in {seconds:.2f} s")
+    return 0
+
+
+def static_faults(graph: Graph) -> list[str]:
+    """Faults visible without evaluating: unconnected required inputs."""
+    faults = []
+    for node in graph.nodes:
+        for port in node.type.inputs:
+            if not port.optional and not graph.links_into(node, port.name):
+                faults.append(f"node '{node.name}': input '{port.name}' is not connected")
+    return faults
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    try:
+        graph = _load(args.graph)
+    except GraphFileError as exc:
+        print(f"invalid: {exc}", file=sys.stderr)
+        return 1
+    faults = static_faults(graph)
+    broken = {f.split("'")[1] for f in faults}
+    # Evaluate every end node that can be evaluated, to surface compute errors.
+    sinks = [n for n in graph.nodes if n.type.outputs and not graph.links_out_of(n)]
+    for node in sinks:
+        if node.name in broken:
+            continue
+        try:
+            graph.evaluate(node, frame=graph.settings.frame_start, copy=False)
+        except NodeComputeError as exc:
+            line = str(exc)
+            if line not in faults:
+                faults.append(line)
+    for fault in faults:
+        print(f"{args.graph}: {fault}", file=sys.stderr)
+    if faults:
+        return 1
+    print(f"{args.graph}: valid ({len(graph)} nodes, {len(graph.links)} connections)")
+    return 0
+
+
+def _describe_type(type_name: str) -> str:
+    cls = registry.get(type_name)
+    lines = [f"{cls.type_name}  ({cls.display_name()})"]
+    if cls.doc():
+        lines += ["  " + line for line in cls.doc().splitlines()]
+    lines.append("  inputs:")
+    for p in cls.inputs or ():
+        flags = ", ".join(f for f, on in (("multi", p.multi), ("optional", p.optional)) if on)
+        lines.append(f"    {p.name}: {p.type_name}{f' [{flags}]' if flags else ''}  {p.doc}")
+    if not cls.inputs:
+        lines.append("    (none)")
+    lines.append("  outputs:")
+    for p in cls.outputs:
+        lines.append(f"    {p.name}: {p.type_name}  {p.doc}")
+    lines.append("  params:")
+    for p in cls.params:
+        rng = p.describe_range()
+        default = "None" if p.default is None else _short(p.default)
+        lines.append(
+            f"    {p.name}: {p.kind}{f' {rng}' if rng else ''} = {default}  {p.doc}"
+        )
+    if not cls.params:
+        lines.append("    (none)")
+    if cls.uses_frame:
+        lines.append("  depends on the current frame")
+    return "\n".join(lines)
+
+
+def _short(value: object) -> str:
+    import numpy as np
+
+    if isinstance(value, np.ndarray):
+        return f"<array {value.dtype} {value.shape}>"
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    if args.node_types:
+        for name, cls in registry.all_types().items():
+            print(f"{name:<28s} {cls.doc().splitlines()[0] if cls.doc() else ''}")
+        for ep, err in registry.plugin_errors().items():
+            print(f"warning: plug-in '{ep}' failed to load: {err}", file=sys.stderr)
+        return 0
+    if args.node_type:
+        print(_describe_type(args.node_type))
+        return 0
+    if not args.graph:
+        raise CliError("info needs a GRAPH, --node-types or --node-type TYPE")
+    graph = _load(args.graph)
+    s = graph.settings
+    print(f"graph {args.graph}")
+    print(f"  frames {s.frame_start:g}-{s.frame_end:g} at {s.fps:g} fps")
+    print(f"  nodes ({len(graph)}):")
+    for node in graph.nodes:
+        detail = ""
+        if any(p.type is Mesh for p in node.type.outputs):
+            try:
+                mesh = graph.evaluate(node, frame=s.frame_start, copy=False)
+                if isinstance(mesh, Mesh):
+                    detail = f"  {mesh.vertex_count} vertices, {mesh.face_count} faces"
+            except NodeComputeError as exc:
+                detail = f"  (error: {exc.reason})"
+        print(f"    {node.name:<20s} {node.type_name:<22s} id={node.id}{detail}")
+    print(f"  connections ({len(graph.links)}):")
+    for link in graph.links:
+        src, dst = graph.node(link.src).name, graph.node(link.dst).name
+        print(f"    {src}.{link.src_port} -> {dst}.{link.dst_port}")
+    return 0
+
+
+def cmd_edit(args: argparse.Namespace) -> int:
+    try:
+        from nodegraph_morph.gui.app import run_editor
+    except ImportError as exc:
+        raise CliError(
+            f"the editor needs the GUI extras ({exc}); install with: pip install -e '.[gui]'"
+        ) from None
+    return run_editor(args.graph)
+
+
+# -- parser --------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="nodegraph-morph",
+        description="Node-graph mesh deformation: evaluate, bake, validate and edit graphs.",
+    )
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("eval", help="evaluate a graph at one frame and write the mesh")
+    p.add_argument("graph", help="graph JSON file")
+    p.add_argument("--node", help="node to evaluate (default: the graph's output node)")
+    p.add_argument("--frame", type=float, help="frame to evaluate (default: the first)")
+    p.add_argument("-o", "--output", required=True, help="output mesh (.obj .ply .glb .npz)")
+    p.add_argument("--stats", action="store_true", help="print per-node evaluation stats")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("bake", help="evaluate a frame range and write one file per frame")
+    p.add_argument("graph", help="graph JSON file")
+    p.add_argument("--frames", help="START:END[:STEP], end included (default: the graph's range)")
+    p.add_argument("--node", help="node to evaluate (default: the graph's output node)")
+    p.add_argument("-o", "--output", required=True, help="output directory")
+    p.add_argument("--format", choices=SEQUENCE_FORMATS, default="obj", help="file format")
+    p.set_defaults(func=cmd_bake)
+
+    p = sub.add_parser("validate", help="check a graph file; one line per fault")
+    p.add_argument("graph", help="graph JSON file")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("info", help="describe a graph, or the registered node types")
+    p.add_argument("graph", nargs="?", help="graph JSON file")
+    p.add_argument("--node-types", action="store_true", help="list every registered node type")
+    p.add_argument("--node-type", metavar="TYPE", help="describe one node type")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("edit", help="open the graph editor")
+    p.add_argument("graph", nargs="?", help="graph JSON file to open")
+    p.set_defaults(func=cmd_edit)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    debug = args.debug or os.environ.get("NODEGRAPH_MORPH_DEBUG") == "1"
+    try:
+        return int(args.func(args) or 0)
+    except (CliError, NodegraphError) as exc:
+        if debug:
+            traceback.print_exc()
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an internal bug: still one line unless --debug
+        if debug:
+            traceback.print_exc()
+        print(f"internal error: {type(exc).__name__}: {exc} (run with --debug)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

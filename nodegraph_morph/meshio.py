@@ -1,0 +1,176 @@
+"""Reading and writing triangle meshes with the file's vertex order kept.
+
+Per-vertex correspondence between morph shapes depends on vertex order, so no
+reader here merges, splits or reorders vertices:
+
+* OBJ is read by a small vectorised reader of its ``v`` and ``f`` records
+  (polygons are fan-triangulated; texture and normal indices are ignored).
+  trimesh's OBJ loader splits vertices at UV seams (the ICT face's 26719 file
+  vertices become 28911), which would break correspondence with other tools.
+* PLY, OFF, STL and GLB/GLTF go through trimesh with ``process=False``.
+
+Writers: OBJ, PLY, GLB (via trimesh) and NPZ (``vertices``, ``faces`` and
+``attr_<name>`` arrays), all written atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from nodegraph_morph.atomic import atomic_open
+from nodegraph_morph.errors import MeshFileError
+from nodegraph_morph.types import Mesh
+
+__all__ = ["READ_FORMATS", "WRITE_FORMATS", "parse_obj", "read_mesh", "write_mesh"]
+
+READ_FORMATS = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
+WRITE_FORMATS = (".obj", ".ply", ".glb", ".npz")
+
+
+def parse_obj(text: str, source: str = "<obj>") -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and fan-triangulated faces (F, 3) of OBJ text, in file order."""
+    v_rows: list[str] = []
+    f_rows: list[list[str]] = []
+    for line in text.splitlines():
+        if line.startswith("v "):
+            v_rows.append(line[2:])
+        elif line.startswith("f "):
+            f_rows.append(line[2:].split())
+    try:
+        vertices = np.array(
+            [row.split()[:3] for row in v_rows], dtype=np.float64
+        ).reshape(-1, 3)
+    except ValueError as exc:
+        raise MeshFileError(f"{source}: malformed 'v' record ({exc})") from None
+    if vertices.shape[0] != len(v_rows):
+        raise MeshFileError(f"{source}: a 'v' record has fewer than 3 coordinates")
+    n = vertices.shape[0]
+    by_size: dict[int, list[list[int]]] = {}
+    for k, corners in enumerate(f_rows):
+        try:
+            idx = [int(c.split("/", 1)[0]) for c in corners]
+        except ValueError:
+            raise MeshFileError(f"{source}: malformed face record {k + 1}") from None
+        if len(idx) < 3:
+            raise MeshFileError(f"{source}: face {k + 1} has fewer than 3 corners")
+        by_size.setdefault(len(idx), []).append(idx)
+    tris = []
+    for size, polys in sorted(by_size.items()):
+        arr = np.asarray(polys, dtype=np.int64)
+        arr = np.where(arr < 0, arr + n, arr - 1)  # OBJ: 1-based, negative = relative
+        for j in range(1, size - 1):
+            tris.append(arr[:, [0, j, j + 1]])
+    faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
+    if faces.size and (faces.min() < 0 or faces.max() >= n):
+        raise MeshFileError(f"{source}: a face refers to a vertex that does not exist")
+    return vertices, faces
+
+
+def _read_with_trimesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    import trimesh
+
+    try:
+        loaded = trimesh.load(path, process=False, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds of errors on bad files
+        raise MeshFileError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise MeshFileError(f"{path}: not a triangle mesh (got {type(loaded).__name__})")
+    faces = np.asarray(loaded.faces, dtype=np.int64)
+    if faces.ndim != 2 or faces.shape[1:] != (3,):
+        raise MeshFileError(f"{path}: not a triangle mesh")
+    return np.asarray(loaded.vertices, dtype=np.float64), faces
+
+
+def read_mesh(path: str | os.PathLike[str]) -> Mesh:
+    """Read a triangle mesh, keeping the file's vertex order.
+
+    Raises :class:`MeshFileError` for a missing, unreadable, empty or
+    non-triangle file (a point cloud, a mesh without faces).
+    """
+    p = Path(path)
+    ext = p.suffix.lower()
+    if ext not in READ_FORMATS:
+        raise MeshFileError(
+            f"{p}: unsupported mesh format '{ext}' (readable: {', '.join(READ_FORMATS)})"
+        )
+    if not p.exists():
+        raise MeshFileError(f"{p}: no such file")
+    if not p.is_file():
+        raise MeshFileError(f"{p}: not a file")
+    try:
+        size = p.stat().st_size
+    except OSError as exc:
+        raise MeshFileError(f"{p}: cannot read ({exc.strerror})") from None
+    if size == 0:
+        raise MeshFileError(f"{p}: the file is empty")
+    if ext == ".obj":
+        try:
+            text = p.read_text(encoding="utf-8", errors="replace")
+        except OSError as exc:
+            raise MeshFileError(f"{p}: cannot read ({exc.strerror})") from None
+        vertices, faces = parse_obj(text, str(p))
+    else:
+        vertices, faces = _read_with_trimesh(p)
+    if vertices.shape[0] == 0:
+        raise MeshFileError(f"{p}: the mesh has no vertices")
+    if faces.shape[0] == 0:
+        raise MeshFileError(f"{p}: the mesh has no faces (not a triangle mesh)")
+    if not np.all(np.isfinite(vertices)):
+        raise MeshFileError(f"{p}: vertex positions hold NaN or infinite values")
+    return Mesh(vertices, faces)
+
+
+def _obj_bytes(mesh: Mesh) -> bytes:
+    buf = io.StringIO()
+    buf.write("# written by nodegraph-morph\n")
+    np.savetxt(buf, mesh.vertices, fmt="v %.9g %.9g %.9g")
+    np.savetxt(buf, mesh.faces + 1, fmt="f %d %d %d")
+    return buf.getvalue().encode("ascii")
+
+
+def _vertex_colors(mesh: Mesh) -> np.ndarray | None:
+    color = mesh.attributes.get("color")
+    if color is None or color.ndim != 2 or color.shape[1] not in (3, 4):
+        return None
+    rgba = np.ones((mesh.vertex_count, 4))
+    rgba[:, : color.shape[1]] = np.clip(color, 0.0, 1.0)
+    return (rgba * 255 + 0.5).astype(np.uint8)
+
+
+def write_mesh(mesh: Mesh, path: str | os.PathLike[str]) -> None:
+    """Write ``mesh`` to ``path``; the format follows the extension (.obj .ply .glb .npz)."""
+    p = Path(path)
+    ext = p.suffix.lower()
+    if ext not in WRITE_FORMATS:
+        raise MeshFileError(
+            f"{p}: cannot write '{ext}' files (writable: {', '.join(WRITE_FORMATS)})"
+        )
+    if not p.parent.exists():
+        raise MeshFileError(f"{p}: the directory {p.parent} does not exist")
+    if ext == ".obj":
+        data = _obj_bytes(mesh)
+    elif ext == ".npz":
+        buf = io.BytesIO()
+        arrays = {"vertices": mesh.vertices, "faces": mesh.faces}
+        arrays.update({f"attr_{k}": v for k, v in mesh.attributes.items()})
+        np.savez(buf, **arrays)
+        data = buf.getvalue()
+    else:
+        import trimesh
+
+        tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        colors = _vertex_colors(mesh)
+        if colors is not None:
+            tm.visual.vertex_colors = colors
+        data = tm.export(file_type=ext[1:])
+        if isinstance(data, str):
+            data = data.encode("utf-8")
+    try:
+        with atomic_open(p, "wb") as f:
+            f.write(data)
+    except OSError as exc:
+        raise MeshFileError(f"{p}: cannot write ({exc.strerror})") from None

@@ -1,0 +1,249 @@
+"""The values that flow on edges: meshes, curve sets, timings, selections.
+
+All values are immutable by contract: a node never writes into an array it
+received. Outputs may share unchanged arrays with inputs (for example a morph's
+output mesh shares the source mesh's ``faces``). A node may update rows of its
+*own* output buffer in place on an incremental recompute; a consumer that keeps a
+value across evaluations must copy it (``Graph.evaluate`` copies by default).
+
+Units: positions are in the mesh file's units; times are in frames.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "PORT_TYPES",
+    "ControlCurve",
+    "CurveBlock",
+    "CurveSet",
+    "Mesh",
+    "Selection",
+    "Timing",
+    "port_type_name",
+]
+
+def topology_key(faces: np.ndarray, vertex_count: int) -> str:
+    """A short hash of the face array and vertex count, for cheap compatibility checks."""
+    h = hashlib.blake2b(digest_size=12)
+    h.update(np.int64(vertex_count).tobytes())
+    h.update(np.ascontiguousarray(faces, dtype="<i8").tobytes())
+    return h.hexdigest()
+
+
+class Mesh:
+    """A triangle mesh with per-vertex attributes.
+
+    Attributes:
+        vertices: (V, 3) float64 positions.
+        faces: (F, 3) int64 vertex indices, counter-clockwise seen from outside.
+        attributes: per-vertex arrays keyed by name, each of shape (V,) or (V, k).
+            Conventional names: ``covered`` (bool, a curve moves the vertex),
+            ``group_id_<level>`` (int, -1 = none), ``timing_start`` and
+            ``timing_end`` (frames), ``roi`` (bool), ``bound_u`` (curve parameter),
+            ``color`` (V, 3) float in [0, 1].
+        topology_key: hash of faces and vertex count; equal keys mean
+            interchangeable topology.
+    """
+
+    __slots__ = ("_topology", "attributes", "faces", "vertices")
+
+    def __init__(
+        self,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        attributes: Mapping[str, np.ndarray] | None = None,
+        *,
+        _topology: str | None = None,
+    ) -> None:
+        v = np.asarray(vertices, dtype=np.float64)
+        f = np.asarray(faces, dtype=np.int64)
+        if v.ndim != 2 or v.shape[1] != 3:
+            raise ValueError(f"mesh vertices must have shape (V, 3), got {v.shape}")
+        if f.ndim != 2 or f.shape[1] != 3:
+            raise ValueError(f"mesh faces must have shape (F, 3), got {f.shape}")
+        attrs: dict[str, np.ndarray] = {}
+        for name, arr in (attributes or {}).items():
+            arr = np.asarray(arr)
+            if arr.ndim == 0 or arr.shape[0] != v.shape[0]:
+                rows = arr.shape[0] if arr.ndim else 0
+                raise ValueError(
+                    f"mesh attribute '{name}' has {rows} rows, mesh has {v.shape[0]} vertices"
+                )
+            attrs[name] = arr
+        self.vertices = v
+        self.faces = f
+        self.attributes: Mapping[str, np.ndarray] = MappingProxyType(attrs)
+        self._topology = _topology
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.vertices.shape[0])
+
+    @property
+    def face_count(self) -> int:
+        return int(self.faces.shape[0])
+
+    @property
+    def topology_key(self) -> str:
+        if self._topology is None:
+            self._topology = topology_key(self.faces, self.vertex_count)
+        return self._topology
+
+    def with_vertices(self, vertices: np.ndarray, **attributes: np.ndarray) -> Mesh:
+        """A mesh with the same faces (and topology key), new positions, merged attributes."""
+        attrs = dict(self.attributes)
+        attrs.update(attributes)
+        key = self.topology_key if np.shape(vertices)[0] == self.vertex_count else None
+        return Mesh(vertices, self.faces, attrs, _topology=key)
+
+    def with_attributes(self, **attributes: np.ndarray) -> Mesh:
+        """The same mesh with attributes added or replaced."""
+        return self.with_vertices(self.vertices, **attributes)
+
+    def copy(self) -> Mesh:
+        """A deep copy that shares no array with this mesh."""
+        return Mesh(
+            self.vertices.copy(),
+            self.faces.copy(),
+            {k: v.copy() for k, v in self.attributes.items()},
+            _topology=self._topology,
+        )
+
+    def __repr__(self) -> str:
+        attrs = f", attributes={sorted(self.attributes)}" if self.attributes else ""
+        return f"<Mesh {self.vertex_count} vertices, {self.face_count} faces{attrs}>"
+
+
+@dataclass(frozen=True, eq=False)
+class CurveBlock:
+    """Curves with the same control-point count, kind and group path.
+
+    Attributes:
+        vertex_ids: (M,) int64, the mesh vertex each curve moves.
+        points: (M, n, 3) float64 control points; ``points[:, 0]`` is the source
+            position and ``points[:, -1]`` the target position of each vertex.
+        kind: spline kind (see :mod:`nodegraph_morph.geometry.splines`).
+        shape: spline shape keywords (``alpha``, ``tension``, ...).
+        group_path: ids of the group nodes the block passed through, leaf first.
+        origin: id of the node that created the curves.
+    """
+
+    vertex_ids: np.ndarray
+    points: np.ndarray
+    kind: str = "catmull-rom"
+    shape: Mapping[str, Any] = field(default_factory=dict)
+    group_path: tuple[str, ...] = ()
+    origin: str = ""
+
+    @property
+    def count(self) -> int:
+        return int(self.vertex_ids.shape[0])
+
+    @property
+    def point_count(self) -> int:
+        return int(self.points.shape[1])
+
+
+@dataclass(frozen=True, eq=False)
+class ControlCurve:
+    """A group's control curve, for display and manipulation.
+
+    Attributes:
+        group: id of the group node.
+        points: (n, 3) control points after the group's edit.
+        rest: (n, 3) control points before the group's edit (the members' centroid).
+        parent_path: ids of the enclosing groups, innermost first.
+    """
+
+    group: str
+    points: np.ndarray
+    rest: np.ndarray
+    parent_path: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class CurveSet:
+    """The per-vertex curves of a morph, in blocks of equal control-point count.
+
+    Rows (for :class:`~nodegraph_morph.changes.Changes`) are curves numbered
+    block after block, in block order.
+
+    Attributes:
+        blocks: the curve blocks.
+        controls: control curves of the groups the curves passed through, by group id.
+        vertex_count: vertex count of the mesh the curves belong to.
+    """
+
+    blocks: tuple[CurveBlock, ...]
+    controls: Mapping[str, ControlCurve] = field(default_factory=dict)
+    vertex_count: int = 0
+
+    @property
+    def count(self) -> int:
+        return sum(b.count for b in self.blocks)
+
+    @cached_property
+    def offsets(self) -> np.ndarray:
+        """(len(blocks) + 1,) row offset of each block; the last entry is the total."""
+        return np.concatenate([[0], np.cumsum([b.count for b in self.blocks])]).astype(np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class Timing:
+    """Per-vertex timing windows and the easing that maps time to curve parameter.
+
+    Attributes:
+        start: (V,) float64 frame at which each vertex leaves its source.
+        end: (V,) float64 frame at which each vertex reaches its target (> start).
+        easing: an easing curve object with ``__call__(t) -> t`` on arrays in [0, 1].
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    easing: Any = None
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.start.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class Selection:
+    """A boolean vertex mask, shape (V,)."""
+
+    mask: np.ndarray
+
+    @property
+    def vertex_count(self) -> int:
+        return int(self.mask.shape[0])
+
+    @property
+    def indices(self) -> np.ndarray:
+        return np.flatnonzero(self.mask)
+
+
+#: Port type names as used in node declarations, files and the editor.
+PORT_TYPES: dict[str, type] = {
+    "Mesh": Mesh,
+    "CurveSet": CurveSet,
+    "Timing": Timing,
+    "Selection": Selection,
+    "Float": float,
+}
+
+
+def port_type_name(t: type) -> str:
+    """The registered name of a port type (``Mesh``, ``CurveSet``, ...)."""
+    for name, cls in PORT_TYPES.items():
+        if cls is t:
+            return name
+    return t.__name__
