@@ -21,6 +21,26 @@ def temporary_path(path: str | os.PathLike[str]) -> Path:
     return p.with_name(f".{p.name}.{os.getpid()}.tmp")
 
 
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def remove_stale_temporaries(path: str | os.PathLike[str]) -> None:
+    """Delete temporaries of ``path`` left by processes that died mid-write."""
+    p = Path(path)
+    for tmp in p.parent.glob(f".{p.name}.*.tmp"):
+        pid_text = tmp.name[len(p.name) + 2 : -len(".tmp")]
+        if pid_text.isdigit() and int(pid_text) != os.getpid() and not _pid_alive(int(pid_text)):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
 def _fsync_dir(directory: Path) -> None:
     try:
         fd = os.open(directory, os.O_RDONLY)
@@ -44,6 +64,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "wb") -> Iterator[IO]:
     if "w" not in mode:
         raise ValueError("atomic_open needs a write mode")
     target = Path(path)
+    remove_stale_temporaries(target)
     tmp = temporary_path(target)
     kwargs = {} if "b" in mode else {"encoding": "utf-8", "newline": "\n"}
     f = open(tmp, mode, **kwargs)  # noqa: SIM115 - closed below in every case

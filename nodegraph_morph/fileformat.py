@@ -133,7 +133,7 @@ def decode_array(obj: Any, path: str) -> np.ndarray:
     if not isinstance(obj, dict) or set(obj) != {"dtype", "shape", "zlib"}:
         raise GraphFileError("an array needs exactly the keys dtype, shape, zlib", path)
     dtype, shape, payload = obj["dtype"], obj["shape"], obj["zlib"]
-    if dtype not in ALLOWED_DTYPES:
+    if not isinstance(dtype, str) or dtype not in ALLOWED_DTYPES:
         raise GraphFileError(f"unsupported array dtype {dtype!r}", path + ".dtype")
     if not isinstance(shape, list) or not all(
         isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in shape

@@ -74,11 +74,18 @@ def _read_with_trimesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
     import trimesh
 
     try:
-        loaded = trimesh.load(path, process=False, force="mesh")
+        loaded = trimesh.load(path, process=False)
+        if isinstance(loaded, trimesh.Scene):
+            meshes = [g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
+            if not meshes:
+                raise MeshFileError(f"{path}: the scene holds no triangle mesh")
+            loaded = meshes[0] if len(meshes) == 1 else trimesh.util.concatenate(meshes)
+    except MeshFileError:
+        raise
     except Exception as exc:  # trimesh raises many kinds of errors on bad files
         raise MeshFileError(f"{path}: cannot read mesh ({type(exc).__name__}: {exc})") from None
     if not isinstance(loaded, trimesh.Trimesh):
-        raise MeshFileError(f"{path}: not a triangle mesh (got {type(loaded).__name__})")
+        raise MeshFileError(f"{path}: not a triangle mesh (it holds a {type(loaded).__name__})")
     faces = np.asarray(loaded.faces, dtype=np.int64)
     if faces.ndim != 2 or faces.shape[1:] != (3,):
         raise MeshFileError(f"{path}: not a triangle mesh")

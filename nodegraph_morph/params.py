@@ -192,11 +192,10 @@ class Param:
             arr = arr.astype(want)
         if self.dtype == "f" and arr.dtype.kind not in "fiu":
             raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
-        if self.dtype == "i" and arr.dtype.kind not in "iu":
-            if arr.dtype.kind == "f" and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
-                pass
-            else:
-                raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
+        if self.dtype == "i" and arr.dtype.kind not in "iu" and not _integral_floats(arr):
+            raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
+        if self.dtype == "i" and arr.size and arr.dtype.kind in "uf" and arr.max() >= 2**63:
+            raise ValueError("integer array values are too large")
         if self.dtype == "b" and arr.dtype.kind != "b":
             raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
         arr = arr.astype(want, copy=False)
@@ -221,6 +220,14 @@ class Param:
 
     def _validate_json(self, value: Any) -> Any:
         return freeze(_check_json(value, "value"))
+
+
+def _integral_floats(arr: np.ndarray) -> bool:
+    """Whether a float array holds only whole numbers that fit an int64."""
+    if arr.dtype.kind != "f":
+        return False
+    finite = np.all(np.isfinite(arr))
+    return bool(finite and np.all(arr == np.round(arr)) and (arr.size == 0 or np.abs(arr).max() < 2**62))
 
 
 def _shape_text(shape: tuple[int | None, ...] | None) -> str:
