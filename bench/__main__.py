@@ -27,7 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     chosen = args.names or modules
     unknown = sorted(set(chosen) - set(modules))
     if unknown:
-        print(f"unknown benchmark(s): {', '.join(unknown)}; known: {', '.join(modules)}", file=sys.stderr)
+        known = ", ".join(modules)
+        print(f"unknown benchmark(s): {', '.join(unknown)}; known: {known}", file=sys.stderr)
         return 2
     for name in chosen:
         module = importlib.import_module(f"bench.bench_{name}")

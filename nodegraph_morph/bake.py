@@ -18,7 +18,7 @@ from nodegraph_morph.graph import Graph, NodeRef
 from nodegraph_morph.meshio import write_mesh
 from nodegraph_morph.types import Mesh
 
-__all__ = ["FrameRange", "parse_frames", "frame_file_name", "bake", "SEQUENCE_FORMATS"]
+__all__ = ["SEQUENCE_FORMATS", "FrameRange", "bake", "frame_file_name", "parse_frames"]
 
 SEQUENCE_FORMATS = ("obj", "ply", "npz")
 
@@ -35,7 +35,7 @@ class FrameRange:
     step: float = 1.0
 
     def frames(self) -> list[float]:
-        count = int(math.floor((self.end - self.start) / self.step + 1e-9)) + 1
+        count = math.floor((self.end - self.start) / self.step + 1e-9) + 1
         return [self.start + i * self.step for i in range(count)]
 
 
@@ -85,7 +85,7 @@ def bake(
     out: str | os.PathLike[str],
     *,
     node: NodeRef | None = None,
-    format: str = "obj",  # noqa: A002
+    format: str = "obj",
     stem: str | None = None,
     progress: ProgressCallback | None = None,
 ) -> list[Path]:
@@ -104,7 +104,8 @@ def bake(
         The written paths, in frame order.
     """
     if format not in SEQUENCE_FORMATS:
-        raise NodegraphError(f"unknown bake format '{format}' (known: {', '.join(SEQUENCE_FORMATS)})")
+        known = ", ".join(SEQUENCE_FORMATS)
+        raise NodegraphError(f"unknown bake format '{format}' (known: {known})")
     frame_list = frames.frames() if isinstance(frames, FrameRange) else [float(f) for f in frames]
     if not frame_list:
         raise NodegraphError("no frames to bake")

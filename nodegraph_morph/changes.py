@@ -51,10 +51,7 @@ class Changes:
         arr = np.asarray(indices, dtype=np.int64).ravel()
         if arr.size == 0:
             return _NONE
-        if not assume_unique:
-            arr = np.unique(arr)
-        else:
-            arr = arr.copy()
+        arr = np.unique(arr) if not assume_unique else arr.copy()
         arr.flags.writeable = False
         return cls(arr)
 

@@ -23,7 +23,7 @@ from nodegraph_morph.graph import Graph
 from nodegraph_morph.meshio import WRITE_FORMATS, write_mesh
 from nodegraph_morph.types import Mesh
 
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "main"]
 
 
 class CliError(Exception):

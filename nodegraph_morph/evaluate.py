@@ -123,7 +123,8 @@ class Evaluator:
         self._needs_full.add(node_id)
 
     def node_removed(self, node_id: str) -> None:
-        for store in (self._outputs, self._last_params, self._last_frame, self.errors, self.warnings):
+        stores = (self._outputs, self._last_params, self._last_frame, self.errors, self.warnings)
+        for store in stores:
             store.pop(node_id, None)
         self._dirty.discard(node_id)
         self._needs_full.discard(node_id)

@@ -112,13 +112,25 @@ def migrate(doc: dict[str, Any]) -> dict[str, Any]:
 
 
 # -- arrays ---------------------------------------------------------------------------
+def _compression_level(raw: bytes) -> int:
+    """zlib level for ``raw``: 1 if a sample compresses, else 0 (stored, still checksummed).
+
+    Noisy float data barely compresses but costs ten times longer to try.
+    """
+    sample = raw[:65536]
+    if len(sample) < 1024:
+        return ZLIB_LEVEL
+    return ZLIB_LEVEL if len(zlib.compress(sample, ZLIB_LEVEL)) < 0.9 * len(sample) else 0
+
+
 def encode_array(arr: np.ndarray) -> dict[str, Any]:
     """``{"$array": {dtype, shape, zlib}}`` for a numeric or bool array."""
     a = np.asarray(arr)
     if a.dtype.kind not in "fiub":
         raise TypeError(f"cannot store arrays of dtype {a.dtype}")
     le = a.astype(a.dtype.newbyteorder("<"), copy=False) if a.dtype.byteorder == ">" else a
-    data = zlib.compress(np.ascontiguousarray(le).tobytes(), ZLIB_LEVEL)
+    raw = np.ascontiguousarray(le).tobytes()
+    data = zlib.compress(raw, _compression_level(raw))
     return {
         "$array": {
             "dtype": le.dtype.str,
@@ -369,7 +381,8 @@ def loads(text: str | bytes, base_dir: Path | None = None, file: str = "") -> Gr
             text, parse_constant=_reject_constant, object_pairs_hook=_no_duplicate_keys
         )
     except UnicodeDecodeError as exc:
-        raise GraphFileError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", "", file) from None
+        message = f"not UTF-8 text ({exc.reason} at byte {exc.start})"
+        raise GraphFileError(message, "", file) from None
     except json.JSONDecodeError as exc:
         raise GraphFileError(
             f"not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", "", file

@@ -343,7 +343,8 @@ class Graph:
             old = self._settings
             self._settings = new
             self._edited()
-            if (old.frame_start, old.frame_end, old.fps) != (new.frame_start, new.frame_end, new.fps):
+            timing = ("frame_start", "frame_end", "fps")
+            if any(getattr(old, k) != getattr(new, k) for k in timing):
                 self._evaluator.settings_changed()
 
     def connect(self, src: NodeRef, out_port: str, dst: NodeRef, in_port: str, *,
@@ -387,7 +388,9 @@ class Graph:
             )
         link = Link(s.id, out_port, d.id, in_port)
         if link in self._links:
-            raise ConnectError(f"'{s.name}.{out_port}' is already connected to '{d.name}.{in_port}'")
+            raise ConnectError(
+                f"'{s.name}.{out_port}' is already connected to '{d.name}.{in_port}'"
+            )
         existing = self.links_into(d, in_port)
         if existing and not inp.multi and not replace:
             other = self._nodes[existing[0].src]
@@ -412,7 +415,9 @@ class Graph:
             s, d = self.node(src), self.node(dst)
             link = Link(s.id, out_port, d.id, in_port)
             if link not in self._links:
-                raise ConnectError(f"'{s.name}.{out_port}' is not connected to '{d.name}.{in_port}'")
+                raise ConnectError(
+                    f"'{s.name}.{out_port}' is not connected to '{d.name}.{in_port}'"
+                )
             self._remove_link(link)
             self._edited()
 

@@ -208,12 +208,11 @@ class Param:
                 s is not None and s != a for s, a in zip(self.shape, arr.shape, strict=True)
             ):
                 raise ValueError(f"expected {self._expected()}, got shape {arr.shape}")
-        if self.minimum is not None or self.maximum is not None:
-            if arr.size and (
-                (self.minimum is not None and arr.min() < self.minimum)
-                or (self.maximum is not None and arr.max() > self.maximum)
-            ):
-                raise ValueError(f"array values must lie in {self.describe_range()}")
+        if (self.minimum is not None or self.maximum is not None) and arr.size and (
+            (self.minimum is not None and arr.min() < self.minimum)
+            or (self.maximum is not None and arr.max() > self.maximum)
+        ):
+            raise ValueError(f"array values must lie in {self.describe_range()}")
         arr = np.ascontiguousarray(arr)
         arr.flags.writeable = False
         return arr
@@ -227,7 +226,8 @@ def _integral_floats(arr: np.ndarray) -> bool:
     if arr.dtype.kind != "f":
         return False
     finite = np.all(np.isfinite(arr))
-    return bool(finite and np.all(arr == np.round(arr)) and (arr.size == 0 or np.abs(arr).max() < 2**62))
+    fits = arr.size == 0 or np.abs(arr).max() < 2**62
+    return bool(finite and np.all(arr == np.round(arr)) and fits)
 
 
 def _shape_text(shape: tuple[int | None, ...] | None) -> str:

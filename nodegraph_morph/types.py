@@ -125,16 +125,20 @@ class Mesh:
 
 @dataclass(frozen=True, eq=False)
 class CurveBlock:
-    """Curves with the same control-point count, kind and group path.
+    """Curves with the same control-point count, kind, shape and group path.
 
     Attributes:
-        vertex_ids: (M,) int64, the mesh vertex each curve moves.
+        vertex_ids: (M,) int64, the mesh vertex each curve moves. A producer that
+            changes which vertex a row moves must report ``Changes.all()``.
         points: (M, n, 3) float64 control points; ``points[:, 0]`` is the source
-            position and ``points[:, -1]`` the target position of each vertex.
+            position and ``points[:, -1]`` the target position of each vertex
+            (n >= 2; n = 2 is a straight curve).
         kind: spline kind (see :mod:`nodegraph_morph.geometry.splines`).
-        shape: spline shape keywords (``alpha``, ``tension``, ...).
-        group_path: ids of the group nodes the block passed through, leaf first.
-        origin: id of the node that created the curves.
+        shape: spline shape keywords (``alpha``, ``tension``, ``continuity``,
+            ``bias``, ``end``); only those the kind takes.
+        group_path: ids of the group nodes the block passed through, leaf first
+            (the last entry is the outermost group).
+        origin: id of the node that created the curves (a ``morph.BaseCurves``).
     """
 
     vertex_ids: np.ndarray
@@ -152,6 +156,25 @@ class CurveBlock:
     def point_count(self) -> int:
         return int(self.points.shape[1])
 
+    def signature(self) -> tuple[Any, ...]:
+        """Everything but the point values: equal signatures mean rows line up."""
+        shape = tuple(sorted((k, _hashable(v)) for k, v in self.shape.items()))
+        return (self.count, self.point_count, self.kind, shape, self.group_path, self.origin)
+
+    def with_points(self, points: np.ndarray, group_path: tuple[str, ...] | None = None
+                    ) -> CurveBlock:
+        """The same curves with other control points (and optionally another group path)."""
+        return CurveBlock(self.vertex_ids, points, self.kind, self.shape,
+                          self.group_path if group_path is None else group_path, self.origin)
+
+
+def _hashable(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return (value.shape, value.tobytes())
+    if isinstance(value, (list, tuple)):
+        return tuple(_hashable(v) for v in value)
+    return value
+
 
 @dataclass(frozen=True, eq=False)
 class ControlCurve:
@@ -162,12 +185,18 @@ class ControlCurve:
         points: (n, 3) control points after the group's edit.
         rest: (n, 3) control points before the group's edit (the members' centroid).
         parent_path: ids of the enclosing groups, innermost first.
+        mode: ``"direct"`` or ``"space"`` (how the group applies its edit).
+        kind: spline kind the control curve is drawn (and, in space mode, framed) with.
+        curve_count: number of curves the group moves.
     """
 
     group: str
     points: np.ndarray
     rest: np.ndarray
     parent_path: tuple[str, ...] = ()
+    mode: str = "direct"
+    kind: str = "catmull-rom"
+    curve_count: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,17 +204,24 @@ class CurveSet:
     """The per-vertex curves of a morph, in blocks of equal control-point count.
 
     Rows (for :class:`~nodegraph_morph.changes.Changes`) are curves numbered
-    block after block, in block order.
+    block after block, in block order. A producer may update the point rows of
+    its own blocks in place on an incremental recompute (consumers copy what
+    they keep).
 
     Attributes:
         blocks: the curve blocks.
         controls: control curves of the groups the curves passed through, by group id.
         vertex_count: vertex count of the mesh the curves belong to.
+        source: the source mesh the curves start on: its faces are the morph's
+            faces and its positions are where vertices without a curve stay.
+            When the positions of vertices without a curve change, the producer
+            reports ``Changes.all()``.
     """
 
     blocks: tuple[CurveBlock, ...]
     controls: Mapping[str, ControlCurve] = field(default_factory=dict)
     vertex_count: int = 0
+    source: Mesh | None = None
 
     @property
     def count(self) -> int:
@@ -196,6 +232,15 @@ class CurveSet:
         """(len(blocks) + 1,) row offset of each block; the last entry is the total."""
         return np.concatenate([[0], np.cumsum([b.count for b in self.blocks])]).astype(np.int64)
 
+    def signature(self) -> tuple[Any, ...]:
+        """Block structure (not point values); equal signatures mean rows line up."""
+        return (self.vertex_count, tuple(b.signature() for b in self.blocks))
+
+    def copy(self) -> CurveSet:
+        """A deep copy of the point arrays (vertex ids and the source mesh are shared)."""
+        blocks = tuple(b.with_points(b.points.copy()) for b in self.blocks)
+        return CurveSet(blocks, dict(self.controls), self.vertex_count, self.source)
+
 
 @dataclass(frozen=True, eq=False)
 class Timing:
@@ -203,13 +248,25 @@ class Timing:
 
     Attributes:
         start: (V,) float64 frame at which each vertex leaves its source.
-        end: (V,) float64 frame at which each vertex reaches its target (> start).
-        easing: an easing curve object with ``__call__(t) -> t`` on arrays in [0, 1].
+        end: (V,) float64 frame at which each vertex reaches its target. A window
+            with ``end <= start`` is a step: the vertex jumps at ``start``.
+            (``morph.TimingMap`` never produces one: it clamps windows to
+            at least ``MIN_WINDOW`` frames.)
+        easing: maps normalised time in [0, 1] to the curve parameter, with
+            ``__call__(t) -> t`` on arrays (``None`` = linear); see
+            :class:`nodegraph_morph.geometry.easing.Easing`.
     """
 
     start: np.ndarray
     end: np.ndarray
     easing: Any = None
+
+    def __post_init__(self) -> None:
+        if np.shape(self.start) != np.shape(self.end) or np.ndim(self.start) != 1:
+            raise ValueError(
+                f"timing start and end must both have shape (V,), got "
+                f"{np.shape(self.start)} and {np.shape(self.end)}"
+            )
 
     @property
     def vertex_count(self) -> int:

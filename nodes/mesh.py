@@ -75,7 +75,7 @@ def frame_path(template: str, frame: float) -> str:
     if match is None:
         return template
     width = len(match.group(0))
-    number = f"{int(round(frame)):0{width}d}"
+    number = f"{round(frame):0{width}d}"
     return template[: match.start()] + number + template[match.end():]
 
 

@@ -26,8 +26,10 @@ class ArrayMesh(NodeType):
     def compute(self, ctx: ComputeContext) -> dict[str, Any]:
         v, f = ctx.params["vertices"], ctx.params["faces"]
         prev = ctx.previous_params
-        if prev is not None and prev["faces"].shape == f.shape and np.array_equal(prev["faces"], f) \
-                and prev["vertices"].shape == v.shape:
+        same_topology = prev is not None and prev["vertices"].shape == v.shape and (
+            prev["faces"].shape == f.shape and np.array_equal(prev["faces"], f)
+        )
+        if same_topology:
             ctx.set_changes("mesh", Changes.from_mask(np.any(prev["vertices"] != v, axis=1)))
         return {"mesh": Mesh(v, f)}
 

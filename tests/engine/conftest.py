@@ -10,7 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import _testnodes  # noqa: E402
+import _testnodes
 
 # Registered at import: some test modules build sample graphs at collection time.
 _testnodes.register_all()

@@ -99,7 +99,7 @@ def mesh_graph(n: int = 5):
 
 
 def test_a_node_using_changes_recomputes_only_the_changed_vertices():
-    g, v, f = mesh_graph()
+    g, v, _f = mesh_graph()
     g.evaluate("morph", frame=5)
     assert g.last_stats.rows("morph") == len(v)
     moved = v + [0, 0, 1]
@@ -113,7 +113,7 @@ def test_a_node_using_changes_recomputes_only_the_changed_vertices():
 
 
 def test_incremental_rows_equal_a_full_recompute_bitwise():
-    g, v, f = mesh_graph()
+    g, v, _f = mesh_graph()
     g.evaluate("morph", frame=3)
     rng = np.random.default_rng(1)
     target = v + [0, 0, 1]
@@ -130,7 +130,7 @@ def test_incremental_rows_equal_a_full_recompute_bitwise():
 
 
 def test_changes_accumulate_while_a_consumer_is_not_evaluated():
-    g, v, f = mesh_graph()
+    g, v, _f = mesh_graph()
     g.evaluate("morph", frame=5)
     t1 = v + [0, 0, 1]
     t1[0] += 1
@@ -146,7 +146,7 @@ def test_changes_accumulate_while_a_consumer_is_not_evaluated():
 
 
 def test_evaluate_returns_a_copy_unless_asked_not_to():
-    g, v, f = mesh_graph()
+    g, v, _f = mesh_graph()
     a = g.evaluate("morph", frame=0)
     b = g.evaluate("morph", frame=10)
     assert np.array_equal(a.vertices, v) and np.array_equal(b.vertices, v + [0, 0, 1])
@@ -155,7 +155,7 @@ def test_evaluate_returns_a_copy_unless_asked_not_to():
 
 
 def test_stats_record_time_per_node():
-    g, v, f = mesh_graph()
+    g, _v, _f = mesh_graph()
     g.evaluate("morph", frame=2)
     stats = g.last_stats
     assert stats.nodes_computed == 3 and stats.total_ms >= sum(n.ms for n in stats.nodes) * 0.5

@@ -38,7 +38,8 @@ def test_the_document_layout():
     assert node["position"] == [-10.0, 5.5]
     array = node["params"]["vertices"]["$array"]
     assert array["dtype"] == "<f8" and array["shape"] == [36, 3]
-    assert doc["edges"][0] == {"from": [node["id"], "mesh"], "to": [doc["nodes"][2]["id"], "source"]}
+    morph_id = doc["nodes"][2]["id"]
+    assert doc["edges"][0] == {"from": [node["id"], "mesh"], "to": [morph_id, "source"]}
 
 
 def test_save_load_save_is_byte_identical_and_evaluates_identically(tmp_path: Path):
@@ -118,7 +119,8 @@ FAULTS = [
     ("unknown param",
      lambda: corrupt(lambda d: d["nodes"][2]["params"].update(wieght=0.1)),
      "$.nodes[2].params.wieght", "has no param"),
-    ("missing node key", lambda: corrupt(lambda d: d["nodes"][0].pop("id")), "$.nodes[0]", "missing"),
+    ("missing node key",
+     lambda: corrupt(lambda d: d["nodes"][0].pop("id")), "$.nodes[0]", "missing"),
     ("duplicate id",
      lambda: corrupt(lambda d: d["nodes"][1].update(id=d["nodes"][0]["id"])), "$.nodes[1].id",
      "already exists"),

@@ -135,7 +135,7 @@ def test_cycles_are_refused_naming_the_nodes_on_the_cycle():
 
 def test_disconnect_and_remove():
     g = ngm.Graph()
-    src, s0, s1 = chain(g, 2)
+    _src, s0, s1 = chain(g, 2)
     g.disconnect(s0, "value", s1, "terms")
     assert not g.links_into(s1)
     with pytest.raises(ConnectError, match="is not connected"):
