@@ -1,0 +1,319 @@
+"""Timed evaluation of many morph curves in one pass, and arc-length tables for them.
+
+Curves are given as *segment-major* cubic Hermite coefficients
+``(segments, M, 4, 3)``: the transpose of
+:attr:`nodegraph_morph.geometry.splines.PreparedCurves.coefficients` (see
+:func:`pack`): for segment i of curve m, start point, start tangent, end point,
+end tangent, tangents per unit of the local parameter. Segment-major storage
+means that curves evaluated at similar parameters (neighbouring vertices with
+similar timing) read one contiguous stream instead of every curve's whole
+record. For each requested curve row r the kernel computes, in one pass and
+without temporaries::
+
+    t  = normalised time of the frame in the curve's window  (timewindow rule)
+    t' = easing(t)                                             (easing rule)
+    u  = t'                     (speed "parameter")
+    u  = arc-length inverse(t') (speed "constant", from the curve's table)
+    out[vertex_ids[r]] = curve(u)
+
+``u = 0`` and ``u = 1`` give the first and last control point bitwise, so a
+vertex is exactly at its source before its window and exactly at its target
+after it.
+
+Arc-length tables ``(M, S)`` hold the cumulative length at ``S = q * segments + 1``
+uniform parameters ``u_k = k / (S - 1)``, normalised by the total length (the
+last entry is exactly 1; a curve of zero length gets ``k / (S - 1)``). Lengths
+are those of the chord polygon through the samples, so "constant speed" holds
+to the table's resolution (``q`` samples per segment).
+
+With numba (see :mod:`nodegraph_morph.geometry._backend`) both run as compiled
+kernels; the numpy twins compute the same values (to rounding).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nodegraph_morph.geometry._backend import jit, numba_enabled
+from nodegraph_morph.geometry._hermite import basis, locate
+from nodegraph_morph.geometry.easing import ease_array
+
+FloatArray = NDArray[np.float64]
+IndexArray = NDArray[np.int64]
+
+NUMPY_CHUNK = 1 << 16
+
+__all__ = ["arc_tables", "evaluate_timed", "pack", "table_size"]
+
+
+def pack(
+    coefficients: FloatArray, rows: IndexArray | None = None, out: FloatArray | None = None
+) -> FloatArray:
+    """Segment-major copy (segments, M, 4, 3) of coefficients (M or R, segments, 4, 3).
+
+    With ``rows`` and ``out``, the R given curves are written into rows of ``out``.
+    """
+    if out is None:
+        return np.ascontiguousarray(coefficients.transpose(1, 0, 2, 3))
+    out[:, rows] = coefficients.transpose(1, 0, 2, 3)
+    return out
+
+
+def table_size(segments: int, samples_per_segment: int) -> int:
+    """Entries S of an arc-length table."""
+    return segments * samples_per_segment + 1
+
+
+# ---------------------------------------------------------------------------
+# compiled kernels
+# ---------------------------------------------------------------------------
+
+
+@jit
+def _write_point(coefficients, m, u, out, v):  # pragma: no cover - compiled
+    """``out[v] = curve m at u`` (chord form, exact at segment ends)."""
+    i, s = locate(u, coefficients.shape[0])
+    base, w_chord, w0, w1 = basis(s, 0)
+    for k in range(3):
+        p0 = coefficients[i, m, 0, k]
+        p1 = coefficients[i, m, 2, k]
+        value = (w_chord * (p1 - p0) + w0 * coefficients[i, m, 1, k]) + w1 * coefficients[
+            i, m, 3, k]
+        out[v, k] = p0 + value if base == 0 else p1 + value
+
+
+@jit
+def _tables_kernel(coefficients, rows, out):  # pragma: no cover - compiled
+    size = out.shape[1]
+    last = size - 1
+    point = np.empty((2, 3))
+    cum = np.empty(size)
+    for r in range(rows.shape[0]):
+        m = rows[r]
+        _write_point(coefficients, m, 0.0, point, 0)
+        cum[0] = 0.0
+        total = 0.0
+        for j in range(1, size):
+            now = j % 2
+            _write_point(coefficients, m, j / last, point, now)
+            dx = point[now, 0] - point[1 - now, 0]
+            dy = point[now, 1] - point[1 - now, 1]
+            dz = point[now, 2] - point[1 - now, 2]
+            total += np.sqrt(dx * dx + dy * dy + dz * dz)
+            cum[j] = total
+        out[m, 0] = 0.0
+        if total > 0.0:
+            for j in range(1, last):
+                out[m, j] = cum[j] / total
+        else:
+            for j in range(1, last):
+                out[m, j] = j / last
+        out[m, last] = 1.0
+
+
+@jit
+def _ease(x, code, power, breaks, coeffs):  # pragma: no cover - compiled
+    if x <= 0.0:
+        x = 0.0
+    elif x >= 1.0:
+        x = 1.0
+    if code == 0:
+        return x
+    if code == 1:
+        return x * x * (3.0 - 2.0 * x)
+    if code == 2:
+        return x**power
+    if code == 3:
+        return 1.0 - (1.0 - x) ** power
+    n = breaks.shape[0]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # largest i with breaks[i] <= x
+        mid = (lo + hi) // 2
+        if breaks[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    d = x - breaks[lo]
+    y = ((coeffs[lo, 0] * d + coeffs[lo, 1]) * d + coeffs[lo, 2]) * d + coeffs[lo, 3]
+    if y < 0.0:
+        y = 0.0
+    elif y > 1.0:
+        y = 1.0
+    if x >= 1.0:
+        return 1.0
+    if x <= 0.0:
+        return 0.0
+    return y
+
+
+@jit
+def _inverse(table, m, sigma):  # pragma: no cover - compiled
+    size = table.shape[1]
+    if sigma <= 0.0:
+        return 0.0
+    if sigma >= 1.0:
+        return 1.0
+    lo = 0
+    hi = size - 1
+    while hi - lo > 1:  # largest k with table[k] <= sigma, at most size - 2
+        mid = (lo + hi) // 2
+        if table[m, mid] <= sigma:
+            lo = mid
+        else:
+            hi = mid
+    a = np.float64(table[m, lo])
+    b = np.float64(table[m, lo + 1])
+    frac = (sigma - a) / (b - a) if b > a else 0.0
+    return (lo + frac) / (size - 1)
+
+
+@jit
+def _timed_kernel(coefficients, rows, vertex_ids, start, end, frame, code, power, breaks,
+                  coeffs, table, use_table, out):  # pragma: no cover - compiled
+    for r in range(rows.shape[0]):
+        m = rows[r]
+        s = start[m]
+        e = end[m]
+        t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
+        u = _ease(t, code, power, breaks, coeffs)
+        if use_table:
+            u = _inverse(table, m, u)
+        _write_point(coefficients, m, u, out, vertex_ids[m])
+
+
+# ---------------------------------------------------------------------------
+# numpy twins
+# ---------------------------------------------------------------------------
+
+
+def _points_numpy(coefficients: FloatArray, m: IndexArray, u: FloatArray) -> FloatArray:
+    """Positions (..., 3) of curves m (...) at parameters u (...)."""
+    n_segments = coefficients.shape[0]
+    x = u * n_segments
+    i = np.where(x >= n_segments - 1, n_segments - 1, np.where(x > 0.0, np.floor(x), 0.0))
+    i = i.astype(np.intp)
+    s = x - i
+    seg = coefficients[i, m]
+    t = 1.0 - s
+    lower = s < 0.5
+    w_chord = np.where(lower, s * s * (3.0 - 2.0 * s), -(t * t * (3.0 - 2.0 * t)))
+    w0 = s * t * t
+    w1 = -(s * s * t)
+    p0, p1 = seg[..., 0, :], seg[..., 2, :]
+    value = (w_chord[..., None] * (p1 - p0) + w0[..., None] * seg[..., 1, :]) + w1[
+        ..., None
+    ] * seg[..., 3, :]
+    return np.where(lower[..., None], p0 + value, p1 + value)
+
+
+def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -> None:
+    size = out.shape[1]
+    last = size - 1
+    u = np.arange(size) / last
+    inner = np.arange(1, last) / last
+    for lo in range(0, rows.size, max(1, NUMPY_CHUNK // size)):
+        m = rows[lo:lo + max(1, NUMPY_CHUNK // size)]
+        p = _points_numpy(coefficients, m[:, None], np.broadcast_to(u, (m.size, size)))
+        d = np.diff(p, axis=1)
+        steps = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+        cum = np.cumsum(steps, axis=1)
+        total = cum[:, -1:]
+        table = np.empty((m.size, size), dtype=out.dtype)
+        table[:, 0] = 0.0
+        safe = np.where(total > 0.0, total, 1.0)
+        table[:, 1:last] = np.where(total > 0.0, cum[:, :-1] / safe, inner)
+        table[:, last] = 1.0
+        out[m] = table
+
+
+def _inverse_numpy(table: FloatArray, m: IndexArray, sigma: FloatArray) -> FloatArray:
+    size = table.shape[1]
+    rows = table[m].astype(np.float64)
+    k = np.clip((rows <= sigma[:, None]).sum(axis=1) - 1, 0, size - 2)
+    a = np.take_along_axis(rows, k[:, None], 1)[:, 0]
+    b = np.take_along_axis(rows, (k + 1)[:, None], 1)[:, 0]
+    gap = b - a
+    frac = np.where(gap > 0.0, (sigma - a) / np.where(gap > 0.0, gap, 1.0), 0.0)
+    u = (k + frac) / (size - 1)
+    return np.where(sigma <= 0.0, 0.0, np.where(sigma >= 1.0, 1.0, u))
+
+
+# ---------------------------------------------------------------------------
+# public
+# ---------------------------------------------------------------------------
+
+
+def arc_tables(
+    coefficients: FloatArray,
+    samples_per_segment: int,
+    rows: IndexArray | None = None,
+    out: NDArray[np.floating] | None = None,
+    dtype: type = np.float32,
+) -> NDArray[np.floating]:
+    """Normalised arc-length tables (M, S) of packed curves (see the module docstring).
+
+    With ``rows`` and ``out`` only those rows of ``out`` are (re)computed in place.
+    Tables are float32 by default: the inverse reads one or two cache lines per
+    curve, and 1e-7 of the parameter is far below what the table resolves.
+    Lengths are accumulated in float64 and rounded once.
+    """
+    n_segments, m_total = coefficients.shape[:2]
+    size = table_size(n_segments, samples_per_segment)
+    if out is None:
+        out = np.empty((m_total, size), dtype=dtype)
+    idx = np.arange(m_total, dtype=np.int64) if rows is None else np.asarray(rows, np.int64)
+    if idx.size == 0:
+        return out
+    if numba_enabled():
+        _tables_kernel(coefficients, idx, out)
+    else:
+        _tables_numpy(coefficients, idx, out)
+    return out
+
+
+def evaluate_timed(
+    coefficients: FloatArray,
+    rows: IndexArray,
+    vertex_ids: IndexArray,
+    start: FloatArray,
+    end: FloatArray,
+    frame: float,
+    easing: tuple[int, float, FloatArray, FloatArray],
+    table: FloatArray | None,
+    out: FloatArray,
+) -> None:
+    """Write the timed positions of curves ``rows`` into ``out[vertex_ids[rows]]``.
+
+    Args:
+        coefficients: (segments, M, 4, 3) packed curves (:func:`pack`).
+        rows: (R,) int64 curve rows to evaluate.
+        vertex_ids: (M,) int64 output row of each curve.
+        start, end: (M,) window of each curve in frames.
+        frame: the current frame.
+        easing: ``Easing.kernel_arrays()``.
+        table: (M, S) arc-length tables (float32 or float64) for constant speed, or ``None``.
+        out: (V, 3) float64 output, written in place.
+    """
+    idx = np.ascontiguousarray(rows, dtype=np.int64)
+    if idx.size == 0:
+        return
+    code, power, breaks, coeffs = easing
+    if numba_enabled():
+        use_table = table is not None
+        _timed_kernel(coefficients, idx, vertex_ids, start, end, float(frame), int(code),
+                      float(power), breaks, coeffs,
+                      table if use_table else np.zeros((1, 2), dtype=np.float32), use_table, out)
+        return
+    for lo in range(0, idx.size, NUMPY_CHUNK):
+        m = idx[lo:lo + NUMPY_CHUNK]
+        s, e = start[m], end[m]
+        span = e - s
+        step = ~(span > 0.0)
+        t = np.where(step, np.where(frame >= s, 1.0, 0.0),
+                     (frame - s) / np.where(step, 1.0, span))
+        u = ease_array(t, code, power, breaks, coeffs)
+        if table is not None:
+            u = _inverse_numpy(table, m, u)
+        out[vertex_ids[m]] = _points_numpy(coefficients, m, u)
