@@ -4,3 +4,4 @@ Loaded through the ``nodegraph_morph.nodes`` entry point like any plug-in.
 """
 
 from nodes import mesh  # noqa: F401  (importing registers the types)
+from nodes import sketch  # noqa: F401
