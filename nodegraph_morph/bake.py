@@ -1,29 +1,82 @@
-"""Baking: evaluate a graph over a range of frames and write the meshes.
+"""Baking: evaluate a graph over a range of frames and write the result.
 
-:func:`bake` evaluates frames in order, incrementally (each frame recomputes
-only what changed since the previous one), and writes one file per frame into
-a directory. Every file is written atomically.
+:func:`bake` writes, from one node's mesh output:
+
+* a sequence of per-frame files (OBJ, PLY, NPZ) into a directory or a ``#``
+  template (``out/body.####.obj``);
+* one USD stage (``.usd``, ``.usda``, ``.usdc``) with the topology written once
+  and time-sampled points;
+* one glTF binary (``.glb``) with one morph target per frame and a weights
+  animation;
+* one ``.npz`` point cache (``points`` (T, V, 3), ``faces``, ``frames``, ``fps``).
+
+File layouts are documented in :mod:`nodegraph_morph.export`. Frames are
+evaluated in order, incrementally (each frame recomputes only what changed since
+the previous one) in this process, or in contiguous ranges in ``workers``
+processes, or as Dask tasks (``scheduler``). Every way gives the same bytes.
+Every file appears complete or not at all: single files are written beside the
+target and renamed over it at the end, so a failed bake leaves none; a failed
+sequence bake leaves the frames finished before the failure, each complete.
+
+Example::
+
+    import nodegraph_morph as ngm
+
+    ngm.bake("graphs/linear_morph.json", "1:24", "out/morph.usdc")
+    ngm.bake(graph, "1:240", "cache.npz", workers=4, progress=print)
+    ngm.bake(graph, "1:240", "frames/", format="ply", scheduler="tcp://farm:8786")
 """
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from nodegraph_morph.errors import NodegraphError
+import numpy as np
+
+from nodegraph_morph.export.animation import AnimationWriter, ExportOptions
+from nodegraph_morph.export.distributed import LOCAL, dask_client, run_on_dask, worker_slots
+from nodegraph_morph.export.errors import BakeError
+from nodegraph_morph.export.jobs import (
+    BakeJob,
+    ChunkResult,
+    SequencePlan,
+    evaluate_frames,
+    frames_label,
+    job_base_dir,
+    plan_chunks,
+    ship_input_files,
+)
+from nodegraph_morph.export.output import FILE_FORMATS, OutputSpec, prepare, resolve_output
+from nodegraph_morph.export.output import writer_class as output_writer_class
+from nodegraph_morph.export.processes import run_in_processes
+from nodegraph_morph.export.samples import sample_from_mesh
+from nodegraph_morph.export.sequence import SEQUENCE_FORMATS, frame_file_name, sequence_names
 from nodegraph_morph.graph import Graph, NodeRef
-from nodegraph_morph.meshio import write_mesh
 from nodegraph_morph.types import Mesh
 
-__all__ = ["SEQUENCE_FORMATS", "FrameRange", "bake", "frame_file_name", "parse_frames"]
-
-SEQUENCE_FORMATS = ("obj", "ply", "npz")
+__all__ = [
+    "FILE_FORMATS",
+    "LOCAL",
+    "SEQUENCE_FORMATS",
+    "BakeError",
+    "BakeResult",
+    "FrameRange",
+    "bake",
+    "frame_file_name",
+    "frame_list",
+    "parse_frames",
+]
 
 ProgressCallback = Callable[[int, int, float], None]
-"""``progress(done, total, frame)`` is called after each frame is written."""
+"""``progress(done, total, frame)``: called after each frame is evaluated (and, for
+sequence files, written); ``done`` counts 1 .. ``total``, ``frame`` is the frame
+just finished (in parallel bakes frames finish out of order)."""
 
 
 @dataclass(frozen=True)
@@ -59,69 +112,359 @@ def parse_frames(spec: str) -> FrameRange:
     return FrameRange(start, end, step)
 
 
-def frame_file_name(stem: str, frame: float, ext: str) -> str:
-    """``stem.0012.ext`` for whole frames, ``stem.0012.500.ext`` for sub-frames."""
-    if float(frame).is_integer():
-        return f"{stem}.{int(frame):04d}.{ext}"
-    whole = math.floor(frame)
-    frac = round((frame - whole) * 1000)
-    return f"{stem}.{whole:04d}.{frac:03d}.{ext}"
-
-
-def evaluate_frames(graph: Graph, node: NodeRef, frames: Sequence[float]):
-    """Yield ``(frame, mesh)`` for each frame; the mesh is valid until the next one."""
-    for frame in frames:
-        mesh = graph.evaluate(node, frame=frame, copy=False)
-        if not isinstance(mesh, Mesh):
-            raise NodegraphError(
-                f"node '{graph.node(node).name}' does not output a mesh; bake needs one"
+def frame_list(frames: FrameRange | str | float | Iterable[float]) -> list[float]:
+    """The frames to bake, from a :class:`FrameRange`, ``"START:END[:STEP]"``, one number
+    or a list of numbers (strictly increasing); :class:`BakeError` saying what is wrong."""
+    if isinstance(frames, FrameRange):
+        if not (frames.step > 0 and frames.end >= frames.start):
+            raise BakeError(f"frames: {frames} is empty (end before start, or step <= 0)")
+        values = frames.frames()
+    elif isinstance(frames, str):
+        try:
+            values = parse_frames(frames).frames()
+        except ValueError as exc:
+            raise BakeError(f"frames: {exc}") from None
+    elif isinstance(frames, (int, float, np.integer, np.floating)):
+        values = [float(frames)]
+    else:
+        try:
+            values = [float(f) for f in frames]
+        except (TypeError, ValueError):
+            raise BakeError(
+                f"frames must be a FrameRange, 'START:END[:STEP]' or a list of numbers, "
+                f"got {frames!r}"
+            ) from None
+    if not values:
+        raise BakeError("frames: no frames to bake")
+    for i, value in enumerate(values):
+        if not math.isfinite(value):
+            raise BakeError(f"frames: frame {i} is {value}, not a finite number")
+        if i and value <= values[i - 1]:
+            raise BakeError(
+                f"frames must increase: {value:g} comes after {values[i - 1]:g}"
             )
-        yield frame, mesh
+    return values
+
+
+@dataclass
+class BakeResult:
+    """What a bake wrote.
+
+    Attributes:
+        paths: the files written (one per frame for a sequence, else one).
+        output: the resolved output (kind, format, path).
+        frames: the frames baked.
+        node: name of the node whose mesh was baked.
+        runner: how: ``serial``, ``2 worker processes``, ``Dask ...``.
+        seconds: wall time.
+        warnings: node warnings and format caveats, one line each.
+        retries: Dask task failures that were retried, one line each.
+    """
+
+    paths: list[Path]
+    output: OutputSpec
+    frames: list[float]
+    node: str
+    runner: str
+    seconds: float
+    warnings: list[str] = field(default_factory=list)
+    retries: list[str] = field(default_factory=list)
+
+    def summary(self) -> str:
+        what = self.output.describe()
+        if self.output.is_sequence:
+            what = f"{len(self.paths)} {what}"
+        fps = len(self.frames) / self.seconds if self.seconds > 0 else 0.0
+        return (
+            f"wrote {what} from node '{self.node}', {frames_label(self.frames)}, "
+            f"{self.runner}, in {self.seconds:.2f} s ({fps:.1f} frames/s)"
+        )
+
+
+# -- the pieces of a bake ------------------------------------------------------------
+@dataclass
+class _Source:
+    graph: Graph
+    text: str | None  # the graph file's text, when baking a file
+    label: str
+
+    @classmethod
+    def of(cls, graph: Graph | str | os.PathLike[str]) -> _Source:
+        if isinstance(graph, Graph):
+            return cls(graph, None, "<graph>")
+        from nodegraph_morph.fileformat import load
+
+        path = Path(graph)
+        loaded = load(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise BakeError(f"{path}: cannot read the graph file ({exc})") from None
+        return cls(loaded, text, str(path))
+
+    def json_text(self) -> str:
+        if self.text is not None:
+            return self.text
+        from nodegraph_morph.fileformat import dumps
+
+        return dumps(self.graph)
+
+
+class _Progress:
+    """Counts distinct finished frames and forwards them to the user's callback."""
+
+    def __init__(self, frames: list[float], callback: ProgressCallback | None) -> None:
+        self.frames = frames
+        self.callback = callback
+        self.seen: set[int] = set()
+
+    def frame(self, index: int) -> None:
+        if index in self.seen:
+            return
+        self.seen.add(index)
+        if self.callback is not None:
+            self.callback(len(self.seen), len(self.frames), self.frames[index])
+
+
+class _WriterSink:
+    """Serial single-file bake: each evaluated mesh goes straight to the writer."""
+
+    def __init__(self, writer: AnimationWriter, color: str | None) -> None:
+        self.writer = writer
+        self.color = color
+
+    def frame(self, index: int, frame: float, mesh: Mesh) -> None:
+        self.writer.add(sample_from_mesh(index, frame, mesh, self.writer.points_dtype, self.color))
+
+
+class _SequenceSink:
+    def __init__(self, plan: SequencePlan) -> None:
+        self.writer = plan.writer()
+
+    def frame(self, index: int, frame: float, mesh: Mesh) -> None:
+        self.writer.write(index, frame, mesh)
+
+
+def _positive_int(name: str, value: Any) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise BakeError(f"{name} must be a whole number >= 1, got {value!r}")
+    return int(value)
+
+
+def _target(graph: Graph, node: NodeRef | None) -> tuple[Any, str, str, dict[str, Any]]:
+    """(node baked, id and port evaluated, settings of an export node)."""
+    target = graph.default_output() if node is None else graph.node(node)
+    bake_input = getattr(target.type, "bake_input", None)
+    if bake_input is None:
+        if not target.type.outputs:
+            raise BakeError(f"node '{target.name}' has no outputs to bake")
+        return target, target.id, target.type.outputs[0].name, {}
+    links = graph.links_into(target, bake_input)
+    if not links:
+        raise BakeError(f"node '{target.name}': input '{bake_input}' is not connected")
+    try:
+        settings = target.type.bake_settings(target.params, graph.settings, graph.base_dir)
+    except ValueError as exc:
+        raise BakeError(f"node '{target.name}': {exc}") from None
+    return target, links[0].src, links[0].src_port, settings
 
 
 def bake(
-    graph: Graph,
-    frames: FrameRange | Sequence[float],
-    out: str | os.PathLike[str],
+    graph: Graph | str | os.PathLike[str],
+    frames: FrameRange | str | float | Iterable[float] | None = None,
+    out: str | os.PathLike[str] | None = None,
     *,
     node: NodeRef | None = None,
-    format: str = "obj",
+    format: str | None = None,
     stem: str | None = None,
+    workers: int | None = None,
+    scheduler: Any = None,
+    chunk_size: int | None = None,
+    retries: int = 2,
+    shared_fs: bool | None = None,
+    color: str | None = None,
+    meters_per_unit: float | None = None,
+    up_axis: str | None = None,
+    interpolation: str | None = None,
     progress: ProgressCallback | None = None,
-) -> list[Path]:
-    """Evaluate ``node`` at every frame and write one mesh file per frame into ``out``.
+) -> BakeResult:
+    """Evaluate a node at every frame and write a sequence or one animated file.
 
     Args:
-        graph: the graph to evaluate.
-        frames: a :class:`FrameRange` or explicit frame numbers.
-        out: output directory (created if missing).
-        node: node to evaluate (default: the graph's default output).
-        format: ``obj``, ``ply`` or ``npz``.
-        stem: file-name stem (default: the node's name).
-        progress: called as ``progress(done, total, frame)``.
+        graph: a :class:`Graph`, or the path of a graph file.
+        frames: a :class:`FrameRange`, ``"START:END[:STEP]"`` (end included), one
+            frame or a list of increasing frames; default: the export node's range,
+            else the graph's frame range.
+        out: a directory for per-frame files, a ``#`` template
+            (``out/body.####.ply``), or a ``.usd``/``.usda``/``.usdc``/``.glb`` file or
+            a ``.npz`` point cache (see :mod:`nodegraph_morph.export.output`);
+            default: the export node's path.
+        node: node to bake (default: the graph's output node). Baking a
+            ``mesh.Export`` node (like rendering a Houdini ROP) bakes the mesh that
+            flows into it, with the node's path, frame range and options as defaults.
+        format: ``obj`` (default), ``ply`` or ``npz`` for a directory output.
+        stem: file-name stem of a directory sequence, and the mesh's name in USD and
+            glTF (default: the node's name).
+        workers: evaluate in this many processes, each loading the graph once and
+            baking a contiguous frame range; with ``scheduler="local"``, the number
+            of LocalCluster worker processes; with a scheduler address, the number
+            of frame ranges (default: the cluster's worker threads).
+        scheduler: a Dask scheduler address (``"tcp://host:8786"``), a
+            ``distributed.Client``, or ``"local"`` to start a LocalCluster.
+        chunk_size: frames per worker task (default: one range per worker).
+        retries: times a failed Dask task is resubmitted (each failure is reported
+            in :attr:`BakeResult.retries`).
+        shared_fs: Dask workers see the client's files at the same paths: they read
+            the inputs there and write sequence files themselves. Default (``False``):
+            input files travel with the job as bytes and the client writes every file.
+        color: per-vertex attribute to colour by (USD ``displayColor``, glTF
+            ``COLOR_0``, PLY vertex colours): a ``color`` (V, 3) array or a feedback
+            attribute (``covered``, ``group_id_0``, ``timing_start``, ...).
+        meters_per_unit: USD ``metersPerUnit`` (glTF: a node scale); default 1.
+        up_axis: ``"Y"`` (default) or ``"Z"``: USD ``upAxis`` (glTF: a node rotation).
+        interpolation: glTF weights between frames, ``"LINEAR"`` (default) or ``"STEP"``.
+        progress: ``progress(done, total, frame)`` after each frame.
 
     Returns:
-        The written paths, in frame order.
+        A :class:`BakeResult`.
+
+    Raises:
+        BakeError: bad frames or options, an unknown format, a node error (naming the
+            node and the frame), a failed write. Nothing partial is left behind.
     """
-    if format not in SEQUENCE_FORMATS:
-        known = ", ".join(SEQUENCE_FORMATS)
-        raise NodegraphError(f"unknown bake format '{format}' (known: {known})")
-    frame_list = frames.frames() if isinstance(frames, FrameRange) else [float(f) for f in frames]
-    if not frame_list:
-        raise NodegraphError("no frames to bake")
-    target = graph.default_output() if node is None else graph.node(node)
-    out_dir = Path(out)
+    t0 = time.perf_counter()
+    source = _Source.of(graph)
+    g = source.graph
+    target, eval_id, eval_port, defaults = _target(g, node)
+    evaluated = g.node(eval_id)
+
+    frame_values = frame_list(
+        frames if frames is not None
+        else defaults.get("frames") or FrameRange(g.settings.frame_start, g.settings.frame_end)
+    )
+    out = out if out is not None else defaults.get("out")
+    if out is None:
+        raise BakeError(
+            "bake needs an output: a directory, a '#' template, or a .usd/.usda/.usdc/.glb/.npz "
+            "file (or bake a mesh.Export node, whose path is the output)"
+        )
+    spec = resolve_output(out, format)
+    workers = _positive_int("workers", workers)
+    chunk_size = _positive_int("chunk_size", chunk_size)
+    if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
+        raise BakeError(f"retries must be a whole number >= 0, got {retries!r}")
+    options = _options(g, target, evaluated, stem, defaults, color, meters_per_unit, up_axis,
+                       interpolation, frame_values, source.label)
+    writer_cls = None if spec.is_sequence else output_writer_class(spec)
+    prepare(spec)
+
+    warnings: list[str] = []
+    retried: list[str] = []
+    if options.color is not None and spec.is_sequence and spec.format != "ply":
+        warnings.append(f"color: {spec.format.upper()} files hold no vertex colours; ignored")
+    plan = None
+    if spec.is_sequence:
+        names = sequence_names(frame_values, spec.format, stem=stem or target.name,
+                               template=spec.template)
+        plan = SequencePlan(os.fspath(spec.path.resolve()), tuple(names), spec.format,
+                            options.color if spec.format == "ply" else None)
+    writer = None if writer_cls is None else writer_cls(spec.path, frame_values, options)
+    counter = _Progress(frame_values, progress)
+
+    def deliver(result: ChunkResult, report: bool) -> None:
+        for line in result.warnings:
+            if line not in warnings:
+                warnings.append(line)
+        start = result.chunk.start
+        if result.samples is not None:
+            assert writer is not None
+            for sample in result.samples.samples():
+                writer.add(sample)
+        if result.encoded is not None:
+            assert plan is not None
+            seq = plan.writer()
+            for k, data in enumerate(result.encoded):
+                seq.write_bytes(start + k, data)
+        if report:
+            for index in range(start, result.chunk.stop):
+                counter.frame(index)
+
+    def job(output: str, shipped: tuple = ()) -> BakeJob:
+        return BakeJob(
+            graph_text=source.json_text(), base_dir=job_base_dir(g), source=source.label,
+            node=eval_id, port=eval_port, frames=tuple(frame_values), output=output,
+            sequence=plan, points_dtype=writer.points_dtype.str if writer else "<f8",
+            color=options.color if writer else None, what=writer.what if writer else "",
+            shipped=shipped,
+        )
+
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise NodegraphError(f"cannot create output directory {out_dir}: {exc.strerror}") from None
-    name = stem or target.name
-    written = []
-    total = len(frame_list)
-    for done, (frame, mesh) in enumerate(evaluate_frames(graph, target, frame_list), start=1):
-        path = out_dir / frame_file_name(name, frame, format)
-        write_mesh(mesh, path)
-        written.append(path)
-        if progress is not None:
-            progress(done, total, frame)
-    return written
+        if scheduler is not None:
+            with dask_client(scheduler, workers) as (client, runner):
+                parts = workers if (workers and scheduler != LOCAL) else worker_slots(client)
+                chunks = plan_chunks(len(frame_values), parts, chunk_size)
+                sequence_output = "files" if shared_fs else "bytes"
+                output = sequence_output if spec.is_sequence else "samples"
+                shipped = () if shared_fs else ship_input_files(g)
+                run_on_dask(client, job(output, shipped), chunks, retries=int(retries),
+                            on_result=lambda r: deliver(r, True), on_retry=retried.append)
+        elif workers is not None and workers > 1 and len(frame_values) > 1:
+            chunks = plan_chunks(len(frame_values), workers, chunk_size)
+            runner = f"{len(chunks)} worker processes"
+            run_in_processes(job("files" if spec.is_sequence else "samples"), chunks, len(chunks),
+                             on_frame=counter.frame, on_result=lambda r: deliver(r, False))
+        else:
+            runner = "serial"
+            sink = _SequenceSink(plan) if plan is not None else _WriterSink(writer, options.color)
+            with g.lock:
+                previous_frame = g.frame
+                try:
+                    lines = evaluate_frames(g, eval_id, eval_port, frame_values,
+                                            range(len(frame_values)), sink, on_frame=counter.frame)
+                finally:
+                    g.set_frame(previous_frame)
+            warnings.extend(line for line in lines if line not in warnings)
+        if writer is not None:
+            paths = [writer.commit()]
+            warnings.extend(writer.warnings)
+        else:
+            assert plan is not None
+            paths = [Path(plan.directory) / name for name in plan.names]
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    if options.color is not None and spec.format == "glb" and writer is not None \
+            and len(writer.color_keys) > 1:
+        warnings.append(f"color: the glb holds the colours of frame {frame_values[0]:g} only")
+    return BakeResult(paths, spec, frame_values, evaluated.name, runner,
+                      time.perf_counter() - t0, warnings, retried)
+
+
+def _options(g: Graph, target: Any, evaluated: Any, stem: str | None, defaults: dict[str, Any],
+             color: str | None, meters_per_unit: float | None, up_axis: str | None,
+             interpolation: str | None, frames: list[float], label: str) -> ExportOptions:
+    color = color if color is not None else defaults.get("color")
+    mpu = meters_per_unit if meters_per_unit is not None else defaults.get("meters_per_unit", 1.0)
+    up = (up_axis if up_axis is not None else defaults.get("up_axis", "Y")).upper()
+    interp = (interpolation if interpolation is not None
+              else defaults.get("interpolation", "LINEAR")).upper()
+    try:
+        mpu = float(mpu)
+    except (TypeError, ValueError):
+        raise BakeError(f"meters_per_unit must be a number, got {mpu!r}") from None
+    if not (math.isfinite(mpu) and mpu > 0):
+        raise BakeError(f"meters_per_unit must be positive, got {mpu!r}")
+    if up not in ("Y", "Z"):
+        raise BakeError(f"up_axis must be Y or Z, got {up_axis!r}")
+    if interp not in ("LINEAR", "STEP"):
+        raise BakeError(f"interpolation must be LINEAR or STEP, got {interpolation!r}")
+    if color is not None and (not isinstance(color, str) or not color):
+        raise BakeError(f"color must name a vertex attribute, got {color!r}")
+    name = stem or evaluated.name
+    comment = f"baked by nodegraph-morph from node '{evaluated.name}' of {label}, " \
+              f"{frames_label(frames)}"
+    return ExportOptions(name=name, fps=float(g.settings.fps), color=color, meters_per_unit=mpu,
+                         up_axis=up, interpolation=interp, comment=comment)

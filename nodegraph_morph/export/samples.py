@@ -1,0 +1,147 @@
+"""What a bake hands from evaluation to the writers of single-file formats.
+
+USD, glTF and the point cache are written by one process from per-frame
+*samples*: the frame's points (in the writer's dtype), the faces (the same on
+every frame) and, when colours are asked for, the attribute they come from.
+:class:`SampleCollector` gathers the samples of a contiguous frame range (in a
+worker process or a Dask task) into one compact :class:`SampleChunk`;
+:meth:`SampleChunk.samples` unpacks them again, so a writer sees the same
+sequence of samples whether the frames were evaluated here or elsewhere.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from nodegraph_morph.export.colors import attribute_values
+from nodegraph_morph.export.errors import BakeError
+from nodegraph_morph.types import Mesh
+
+__all__ = ["FrameSample", "SampleChunk", "SampleCollector", "sample_from_mesh"]
+
+
+@dataclass(frozen=True, eq=False)
+class FrameSample:
+    """One baked frame for a single-file writer.
+
+    Attributes:
+        index: position of the frame in the bake's frame list.
+        frame: the frame number.
+        points: (V, 3) positions in the writer's dtype.
+        faces: (F, 3) int64 vertex indices.
+        topology: the mesh's topology key.
+        color_values: the colour attribute at this frame; ``None`` when no colours
+            are written, or when the value equals the previous sample's.
+    """
+
+    index: int
+    frame: float
+    points: np.ndarray
+    faces: np.ndarray
+    topology: str
+    color_values: np.ndarray | None = None
+
+
+def sample_from_mesh(index: int, frame: float, mesh: Mesh, dtype: np.dtype,
+                     color: str | None) -> FrameSample:
+    """A sample owning copies of the mesh's arrays (the mesh may change afterwards)."""
+    values = None
+    if color is not None:
+        values = np.array(attribute_values(mesh, color, frame), copy=True)
+    return FrameSample(
+        index, frame, np.array(mesh.vertices, dtype=dtype, copy=True), mesh.faces,
+        mesh.topology_key, values,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SampleChunk:
+    """The samples of frames ``start .. start + len(frames) - 1`` of a bake.
+
+    Attributes:
+        start: index of the first frame in the bake's frame list.
+        frames: (n,) frame numbers.
+        points: (n, V, 3) positions.
+        faces: (F, 3) faces (one topology for the whole chunk).
+        topology: its topology key.
+        colors: chunk-relative index -> colour attribute, only where it changed.
+        warnings: node warnings seen while evaluating.
+    """
+
+    start: int
+    frames: np.ndarray
+    points: np.ndarray
+    faces: np.ndarray
+    topology: str
+    colors: dict[int, np.ndarray]
+    warnings: tuple[str, ...] = ()
+
+    def samples(self) -> Iterator[FrameSample]:
+        for k, frame in enumerate(self.frames):
+            yield FrameSample(
+                self.start + k, float(frame), self.points[k], self.faces, self.topology,
+                self.colors.get(k),
+            )
+
+
+def check_topology(first_count: int, first_key: str, first_frame: float, mesh_count: int,
+                   mesh_key: str, frame: float, what: str) -> None:
+    """:class:`BakeError` unless a frame has the topology of the first frame."""
+    if mesh_key == first_key:
+        return
+    if mesh_count != first_count:
+        detail = f"{mesh_count} vertices at frame {frame:g}, {first_count} at frame {first_frame:g}"
+    else:
+        detail = f"the faces at frame {frame:g} differ from those at frame {first_frame:g}"
+    raise BakeError(
+        f"frame {frame:g}: the mesh topology changed ({detail}); {what} needs the same "
+        "faces on every frame: bake an OBJ or PLY sequence instead",
+        frame,
+    )
+
+
+class SampleCollector:
+    """Gathers the samples of a contiguous frame range into a :class:`SampleChunk`."""
+
+    def __init__(self, start: int, frames: list[float], dtype: np.dtype, color: str | None,
+                 what: str) -> None:
+        self.start = start
+        self.frames = frames
+        self.dtype = np.dtype(dtype)
+        self.color = color
+        self.what = what
+        self.points: np.ndarray | None = None
+        self.faces: np.ndarray | None = None
+        self.topology = ""
+        self.colors: dict[int, np.ndarray] = {}
+        self._last_color: np.ndarray | None = None
+
+    def frame(self, index: int, frame: float, mesh: Mesh) -> None:
+        k = index - self.start
+        if self.points is None:
+            self.points = np.empty((len(self.frames), mesh.vertex_count, 3), dtype=self.dtype)
+            self.faces = np.array(mesh.faces, copy=True)
+            self.topology = mesh.topology_key
+        else:
+            check_topology(self.points.shape[1], self.topology, self.frames[0],
+                           mesh.vertex_count, mesh.topology_key, frame, self.what)
+        self.points[k] = mesh.vertices
+        if self.color is not None:
+            values = attribute_values(mesh, self.color, frame)
+            if self._last_color is None or not _same(values, self._last_color):
+                self._last_color = np.array(values, copy=True)
+                self.colors[k] = self._last_color
+
+    def result(self, warnings: tuple[str, ...] = ()) -> SampleChunk:
+        if self.points is None:
+            raise BakeError("no frames were evaluated")
+        assert self.faces is not None
+        return SampleChunk(self.start, np.asarray(self.frames, dtype=np.float64), self.points,
+                           self.faces, self.topology, self.colors, warnings)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and a.dtype == b.dtype and bool(np.array_equal(a, b))

@@ -1,0 +1,118 @@
+"""USD export (``.usd``, ``.usda``, ``.usdc``) with the ``usd-core`` package.
+
+Layout of a baked stage::
+
+    /<name>            Xform, the default prim, kind "component"
+    /<name>/mesh       Mesh
+        faceVertexCounts, faceVertexIndices   the triangles, written once (no time samples)
+        subdivisionScheme = "none"            a triangle mesh, not a subdivision cage
+        points                                time-sampled: one sample per baked frame
+        extent                                time-sampled with the points
+        primvars:displayColor                 optional, "vertex" interpolation: from the
+                                              colour attribute; one value if it never
+                                              changes, else samples that hold each value
+
+Time codes are frame numbers: the stage's start and end time codes are the first
+and last baked frames, ``timeCodesPerSecond`` and ``framesPerSecond`` the graph's
+fps. ``upAxis`` and ``metersPerUnit`` come from the options (default Y-up,
+1 unit = 1 m, as the shipped meshes and glTF use). ``.usd`` is written as binary
+crate, like ``.usdc``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from nodegraph_morph.export.animation import AnimationWriter
+from nodegraph_morph.export.errors import BakeError
+
+__all__ = ["USD_EXTENSIONS", "UsdWriter", "require_usd"]
+
+USD_EXTENSIONS = (".usd", ".usda", ".usdc")
+
+
+def require_usd() -> None:
+    """:class:`BakeError` with the install hint unless ``pxr`` (usd-core) imports."""
+    try:
+        import pxr.Usd  # noqa: F401
+    except ImportError:
+        raise BakeError(
+            "USD export needs the usd-core package: pip install 'nodegraph-morph[pipeline]'"
+        ) from None
+
+
+class UsdWriter(AnimationWriter):
+    """Builds the stage in memory frame by frame; exports it on :meth:`commit`."""
+
+    points_dtype: ClassVar[np.dtype] = np.dtype(np.float32)
+    what: ClassVar[str] = "USD"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        require_usd()
+        from pxr import Kind, Sdf, Tf, Usd, UsdGeom
+
+        opts = self.options
+        self.stage = Usd.Stage.CreateInMemory()
+        stage = self.stage
+        name = Tf.MakeValidIdentifier(opts.name or "mesh")
+        root = UsdGeom.Xform.Define(stage, Sdf.Path(f"/{name}"))
+        Usd.ModelAPI(root.GetPrim()).SetKind(Kind.Tokens.component)
+        stage.SetDefaultPrim(root.GetPrim())
+        self.mesh = UsdGeom.Mesh.Define(stage, root.GetPath().AppendChild("mesh"))
+        self.mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+        self.points_attr = self.mesh.CreatePointsAttr()
+        self.extent_attr = self.mesh.CreateExtentAttr()
+        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if opts.up_axis == "Z" else UsdGeom.Tokens.y)
+        UsdGeom.SetStageMetersPerUnit(stage, float(opts.meters_per_unit))
+        stage.SetStartTimeCode(self.frames[0])
+        stage.SetEndTimeCode(self.frames[-1])
+        stage.SetTimeCodesPerSecond(float(opts.fps))
+        stage.SetFramesPerSecond(float(opts.fps))
+        if opts.comment:
+            stage.GetRootLayer().documentation = opts.comment
+
+    def _add_points(self, index: int, frame: float, points: np.ndarray) -> None:
+        from pxr import Vt
+
+        if index == 0:
+            assert self.faces is not None
+            faces = np.ascontiguousarray(self.faces, dtype=np.int32)
+            self.mesh.CreateFaceVertexCountsAttr(
+                Vt.IntArray.FromNumpy(np.full(faces.shape[0], 3, dtype=np.int32))
+            )
+            self.mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(faces.ravel()))
+        pts = np.ascontiguousarray(points, dtype=np.float32)
+        self.points_attr.Set(Vt.Vec3fArray.FromNumpy(pts), frame)
+        extent = np.stack([pts.min(axis=0), pts.max(axis=0)]) if len(pts) else np.zeros((2, 3))
+        self.extent_attr.Set(Vt.Vec3fArray.FromNumpy(extent.astype(np.float32)), frame)
+
+    def _author_colors(self) -> None:
+        if not self.color_keys:
+            return
+        from pxr import UsdGeom, Vt
+
+        primvar = self.mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.vertex)
+        attr = primvar.GetAttr()
+        if len(self.color_keys) == 1:
+            attr.Set(Vt.Vec3fArray.FromNumpy(self.color_keys[0][1]))
+            return
+        previous: tuple[int, np.ndarray] | None = None
+        for index, rgb in self.color_keys:
+            if previous is not None and index - 1 > previous[0]:
+                # hold the previous value up to the frame before the change
+                attr.Set(Vt.Vec3fArray.FromNumpy(previous[1]), self.frames[index - 1])
+            attr.Set(Vt.Vec3fArray.FromNumpy(rgb), self.frames[index])
+            previous = (index, rgb)
+
+    def _write(self, tmp: Path) -> None:
+        self._author_colors()
+        if not self.stage.GetRootLayer().Export(str(tmp)):
+            raise BakeError(f"{self.path}: USD could not write the file")
+
+    def _release(self) -> None:
+        self.stage = None
+        self.mesh = self.points_attr = self.extent_attr = None
