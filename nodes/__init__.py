@@ -3,5 +3,8 @@
 Loaded through the ``nodegraph_morph.nodes`` entry point like any plug-in.
 """
 
-from nodes import mesh  # noqa: F401  (importing registers the types)
-from nodes import sketch  # noqa: F401
+from nodes import (
+    mesh,  # noqa: F401  (importing registers the types)
+    morph,  # noqa: F401
+    sketch,  # noqa: F401
+)

@@ -1,0 +1,82 @@
+"""Helpers shared by the morph nodes: curve-kind params, change bookkeeping."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from nodegraph_morph.changes import Changes
+from nodegraph_morph.geometry.splines import KINDS
+from nodegraph_morph.params import Param
+
+#: Curve kinds a morph curve can have (those of the spline module).
+CURVE_KINDS: tuple[str, ...] = tuple(KINDS)
+
+_SHAPE_KEYS = {
+    "linear": (),
+    "catmull-rom": ("alpha", "end"),
+    "cardinal": ("alpha", "tension", "end"),
+    "kochanek-bartels": ("alpha", "tension", "continuity", "bias", "end"),
+    "bspline": (),
+}
+
+
+def curve_params(default_kind: str = "catmull-rom") -> tuple[Param, ...]:
+    """The params that choose a spline kind and its shape."""
+    return (
+        Param("kind", "enum", default_kind,
+              "curve kind: linear, catmull-rom, cardinal, kochanek-bartels, or bspline "
+              "(approximating, ends exact)", choices=CURVE_KINDS),
+        Param("alpha", "float", 0.5, "knot parameterisation of catmull-rom, cardinal and "
+              "kochanek-bartels: 0 uniform, 0.5 centripetal (no cusps), 1 chordal",
+              minimum=0.0, maximum=1.0),
+        Param("tension", "float", 0.0, "cardinal / kochanek-bartels tension T (0 = "
+              "catmull-rom, 1 = zero tangents, < 0 rounder)", minimum=-1.0, maximum=1.0),
+        Param("continuity", "float", 0.0, "kochanek-bartels continuity C (0 = smooth)",
+              minimum=-1.0, maximum=1.0),
+        Param("bias", "float", 0.0, "kochanek-bartels bias B (< 0 early, > 0 late "
+              "overshoot)", minimum=-1.0, maximum=1.0),
+        Param("end", "enum", "natural", "end condition of the interpolating kinds",
+              choices=("natural", "phantom")),
+    )
+
+
+CURVE_PARAM_NAMES = ("kind", "alpha", "tension", "continuity", "bias", "end")
+
+
+def curve_shape(params: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    """``(kind, shape keywords)`` from the curve params (only keywords the kind takes)."""
+    kind = params["kind"]
+    return kind, {key: params[key] for key in _SHAPE_KEYS[kind]}
+
+
+def changed(ctx: Any, names: tuple[str, ...] | list[str]) -> bool:
+    """Whether any of the params ``names`` changed since the last compute."""
+    return any(name in ctx.changed_params for name in names)
+
+
+def rows_of(changes: Changes, count: int) -> np.ndarray:
+    """Row indices of ``changes`` for a value of ``count`` rows."""
+    return changes.resolve(count)
+
+
+def array_diff_rows(
+    old_keys: np.ndarray, old_values: np.ndarray, new_keys: np.ndarray, new_values: np.ndarray
+) -> np.ndarray:
+    """Keys whose value differs between two sparse tables (keys unique, values row-aligned).
+
+    A key present in only one table counts as changed.
+    """
+    common, i_old, i_new = np.intersect1d(old_keys, new_keys, return_indices=True)
+    if old_values.ndim > 1:
+        axes = tuple(range(1, old_values.ndim))
+        if old_values.shape[1:] != new_values.shape[1:]:
+            differ = np.ones(common.size, dtype=bool)
+        else:
+            differ = np.any(old_values[i_old] != new_values[i_new], axis=axes)
+    else:
+        differ = old_values[i_old] != new_values[i_new]
+    only = np.setxor1d(old_keys, new_keys)
+    return np.union1d(only, common[differ]).astype(np.int64)

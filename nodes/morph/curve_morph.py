@@ -1,0 +1,317 @@
+"""``morph.CurveMorph``: every vertex at its point on its own curve, on its own timing.
+
+Per curve (one per vertex), at frame f with the vertex's window [start, end]::
+
+    t = clamp((f - start) / (end - start), 0, 1)     (a step at start if end <= start)
+    u = easing(t)                                     (the timing's easing)
+    u = arc-length inverse(u)                         (param speed = constant)
+    position = curve(u)
+
+Without a ``timing`` input every vertex's window is the graph's frame range.
+At t = 0 a vertex is bitwise at its source position, at t = 1 bitwise at its
+target. Vertices that no curve covers stay at the source position of the
+first curve set's source mesh and are flagged. When two curves move the same
+vertex, the later one (connection order, then block order) wins, with a
+warning.
+
+Feedback attributes on the output mesh (own buffers, updated in place):
+``covered`` (bool), ``ungrouped`` (bool: covered by a curve that is in no
+group), ``group_id_<level>`` (int64, -1 = none; level 0 is the outermost group
+of the vertex's curve, level 1 the next one in, ...; the value is the index of
+the group's node id in the sorted list of all group ids, i.e. of
+``sorted(controls)`` of the curve sets), ``timing_start`` and ``timing_end``
+(frames).
+
+Incremental (each reported in ``ctx.report_rows`` and the output changes):
+
+* curve rows changed upstream: only those curves are re-prepared and evaluated;
+* timing rows changed: only those vertices;
+* a frame change: only the vertices whose window overlaps the step (found from
+  sorted starts/ends and the set of open windows,
+  :class:`~nodegraph_morph.geometry.timewindow.WindowIndex`, in time
+  proportional to the answer).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from nodegraph_morph.changes import Changes
+from nodegraph_morph.geometry import splines
+from nodegraph_morph.geometry.easing import Easing
+from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack
+from nodegraph_morph.geometry.timewindow import WindowIndex
+from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
+from nodegraph_morph.params import Param
+from nodegraph_morph.registry import register
+from nodegraph_morph.types import CurveBlock, CurveSet, Mesh, Timing
+
+LINEAR = Easing()
+
+
+class _Block:
+    """Evaluation state of one curve block: packed coefficients, tables, rows."""
+
+    __slots__ = ("block", "hi", "lo", "packed", "table")
+
+    def __init__(self, block: CurveBlock, lo: int, samples: int | None) -> None:
+        self.block = block
+        self.lo = lo
+        self.hi = lo + block.count
+        prepared = splines.prepare(block.points, block.kind, **dict(block.shape))
+        self.packed = pack(prepared.coefficients)
+        self.table = None if samples is None else arc_tables(self.packed, samples)
+
+    def refresh(self, local: np.ndarray, samples: int | None) -> None:
+        """Re-prepare curves ``local`` (block rows) from the block's current points."""
+        b = self.block
+        prepared = splines.prepare(b.points[local], b.kind, **dict(b.shape))
+        pack(prepared.coefficients, local, self.packed)
+        if self.table is not None and samples is not None:
+            arc_tables(self.packed, samples, local, self.table)
+
+
+@register
+class CurveMorph(NodeType):
+    """Move every vertex along its curve at the current frame (see the module docs)."""
+
+    type_name = "morph.CurveMorph"
+    label = "Curve Morph"
+    uses_frame = True
+    inputs = (
+        Input("curves", CurveSet, "curve sets (base curves or groups) of one source mesh",
+              multi=True),
+        Input("timing", Timing, "per-vertex windows and easing (default: the graph's frame "
+              "range for every vertex)", optional=True),
+    )
+    outputs = (Output("mesh", Mesh, "the morphed mesh with feedback attributes"),)
+    params = (
+        Param("speed", "enum", "constant", "parameter: u = eased time; constant: equal arc "
+              "length per unit of eased time", choices=("parameter", "constant")),
+        Param("arc_samples", "int", 8, "constant speed: arc-length table samples per curve "
+              "segment", minimum=1, maximum=64),
+    )
+
+    # ------------------------------------------------------------------------------
+    def compute(self, ctx: ComputeContext) -> dict[str, Any]:
+        sets: list[CurveSet] = ctx.input("curves")
+        set_changes: list[Changes] = ctx.input_changes("curves")
+        timing: Timing | None = ctx.input("timing")
+        source = self._source(sets, timing)
+        samples = ctx.params["arc_samples"] if ctx.params["speed"] == "constant" else None
+        signature = (tuple(s.signature() for s in sets), source.vertex_count,
+                     source.topology_key, timing is None, samples)
+        rebuild = (ctx.full or getattr(self, "signature", None) != signature
+                   or self._ids_moved(sets, set_changes))
+        if rebuild:
+            self._build(sets, source, timing, samples, ctx)
+            self.signature = signature
+            ctx.set_changes("mesh", Changes.all())
+            ctx.report_rows(int(self.live_rows.size))
+        else:
+            self._update(sets, set_changes, source, timing, ctx, samples)
+        return {"mesh": self.mesh}
+
+    # -- inputs --------------------------------------------------------------------
+    @staticmethod
+    def _source(sets: list[CurveSet], timing: Timing | None) -> Mesh:
+        source = next((s.source for s in sets if s.source is not None), None)
+        if source is None:
+            raise ValueError("input 'curves' carries no source mesh: connect curves made by "
+                             "morph.BaseCurves (or groups of them)")
+        for i, s in enumerate(sets):
+            if s.vertex_count != source.vertex_count:
+                raise ValueError(f"input 'curves' connection {i} belongs to a mesh of "
+                                 f"{s.vertex_count} vertices, the source has "
+                                 f"{source.vertex_count}")
+        if timing is not None and timing.vertex_count != source.vertex_count:
+            raise ValueError(f"input 'timing' has {timing.vertex_count} vertices, the curves' "
+                             f"source mesh has {source.vertex_count}")
+        return source
+
+    def _ids_moved(self, sets: list[CurveSet], changes: list[Changes]) -> bool:
+        """A producer reported all rows: check whether its curves now move other vertices."""
+        for s, c, ids in zip(sets, changes, getattr(self, "set_ids", []), strict=False):
+            if c.is_all and any(not np.array_equal(b.vertex_ids, old)
+                                for b, old in zip(s.blocks, ids, strict=True)):
+                return True
+        return False
+
+    # -- full build ----------------------------------------------------------------
+    def _build(self, sets: list[CurveSet], source: Mesh, timing: Timing | None,
+               samples: int | None, ctx: ComputeContext) -> None:
+        self.blocks: list[_Block] = []
+        self.set_ranges: list[tuple[int, int]] = []
+        self.set_ids = [[b.vertex_ids for b in s.blocks] for s in sets]
+        g = 0
+        for s in sets:
+            first = len(self.blocks)
+            for block in s.blocks:
+                self.blocks.append(_Block(block, g, samples))
+                g += block.count
+            self.set_ranges.append((first, len(self.blocks)))
+        self.set_offsets = np.concatenate(
+            [[0], np.cumsum([s.count for s in sets])[:-1]]).astype(np.int64)
+        self.block_starts = np.array([b.lo for b in self.blocks] + [g], dtype=np.int64)
+        n = source.vertex_count
+        vids = (np.concatenate([b.block.vertex_ids for b in self.blocks]).astype(np.int64)
+                if self.blocks else np.zeros(0, np.int64))
+        self.vids = vids
+        self.owner = np.full(n, -1, dtype=np.int64)
+        self.owner[vids] = np.arange(g)
+        covered = self.owner >= 0
+        if int(covered.sum()) != g:  # duplicates: the last curve of a vertex wins
+            _, first_rev = np.unique(vids[::-1], return_index=True)
+            winners = g - 1 - first_rev
+            self.owner[:] = -1
+            self.owner[vids[winners]] = winners
+            live = np.zeros(g, dtype=bool)
+            live[winners] = True
+            ctx.warn(f"{g - winners.size} curve(s) move a vertex another curve already moves; "
+                     "the later one wins")
+            self.live = live
+            self.live_rows = np.sort(winners)
+        else:
+            self.live = None
+            self.live_rows = np.arange(g, dtype=np.int64)
+        self._gather_windows(timing, ctx)
+        self.out = np.array(source.vertices, dtype=np.float64, copy=True)
+        self.attrs = self._feedback(sets, covered)
+        self._evaluate(self.live_rows, ctx.frame)
+        self._wrap(source)
+
+    def _gather_windows(self, timing: Timing | None, ctx: ComputeContext) -> None:
+        n = self.owner.size
+        if timing is None:
+            s = ctx.settings
+            self.window_source = (s.frame_start, s.frame_end)
+            start_v = np.full(n, s.frame_start)
+            end_v = np.full(n, s.frame_end)
+            self.easing = LINEAR
+        else:
+            self.window_source = None
+            start_v = np.array(timing.start, dtype=np.float64)
+            end_v = np.array(timing.end, dtype=np.float64)
+            self.easing = timing.easing if isinstance(timing.easing, Easing) else LINEAR
+        self.easing_arrays = self.easing.kernel_arrays()
+        self.timing_start, self.timing_end = start_v, end_v
+        self.index = WindowIndex(start_v[self.vids], end_v[self.vids], ctx.frame)
+
+    def _feedback(self, sets: list[CurveSet], covered: np.ndarray) -> dict[str, np.ndarray]:
+        n = covered.size
+        group_ids = sorted({gid for b in self.blocks for gid in b.block.group_path})
+        code = {gid: i for i, gid in enumerate(group_ids)}
+        depth = max((len(b.block.group_path) for b in self.blocks), default=0)
+        levels = [np.full(n, -1, dtype=np.int64) for _ in range(depth)]
+        ungrouped = np.zeros(n, dtype=bool)
+        for b in self.blocks:
+            ids = b.block.vertex_ids
+            if self.live is not None:
+                ids = ids[self.live[b.lo:b.hi]]
+            path = b.block.group_path[::-1]
+            for level, gid in enumerate(path):
+                levels[level][ids] = code[gid]
+            if not path:
+                ungrouped[ids] = True
+        self.group_ids = group_ids
+        attrs = {"covered": covered, "ungrouped": ungrouped,
+                 "timing_start": self.timing_start, "timing_end": self.timing_end}
+        attrs.update({f"group_id_{level}": arr for level, arr in enumerate(levels)})
+        return attrs
+
+    def _wrap(self, source: Mesh) -> None:
+        self.mesh = source.with_vertices(self.out, **self.attrs)
+
+    # -- evaluation ----------------------------------------------------------------
+    def _evaluate(self, rows: np.ndarray, frame: float) -> None:
+        """Evaluate global curve rows (sorted, live) into the output buffer."""
+        if rows.size == 0:
+            return
+        cuts = np.searchsorted(rows, self.block_starts)
+        start, end = self.index.start, self.index.end
+        for b, blk in enumerate(self.blocks):
+            local = rows[cuts[b]:cuts[b + 1]] - blk.lo
+            if local.size == 0:
+                continue
+            evaluate_timed(blk.packed, local, blk.block.vertex_ids, start[blk.lo:blk.hi],
+                           end[blk.lo:blk.hi], frame, self.easing_arrays, blk.table, self.out)
+
+    # -- incremental update --------------------------------------------------------
+    def _update(self, sets: list[CurveSet], set_changes: list[Changes], source: Mesh,
+                timing: Timing | None, ctx: ComputeContext, samples: int | None) -> None:
+        everything = False
+        curve_rows = []
+        for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
+            a, b = self.set_ranges[i]
+            for k in range(a, b):  # the blocks of this set carry this compute's arrays
+                self.blocks[k].block = s.blocks[k - a]
+            if c.is_none:
+                continue
+            if c.is_all:
+                everything = True
+                idx = np.arange(s.count, dtype=np.int64)
+            else:
+                idx = c.indices
+            for k in range(a, b):
+                blk = self.blocks[k]
+                lo, hi = blk.lo - self.set_offsets[i], blk.hi - self.set_offsets[i]
+                local = idx[(idx >= lo) & (idx < hi)] - lo
+                if local.size:
+                    blk.refresh(local, samples)
+                    curve_rows.append(local + blk.lo)
+        timing_rows, timing_verts = self._update_windows(timing, ctx)
+        frame_rows = self.index.step(ctx.frame)
+        parts = [*curve_rows, timing_rows, frame_rows]
+        rows = np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+        if timing_rows.size == self.vids.size and self.vids.size:
+            rows = np.arange(self.vids.size, dtype=np.int64)
+        if self.live is not None:
+            rows = rows[self.live[rows]]
+        if everything:  # the source may have moved where no curve is
+            uncovered = ~self.attrs["covered"]
+            self.out[uncovered] = source.vertices[uncovered]
+        self._evaluate(rows, ctx.frame)
+        self._wrap(source)
+        if everything:
+            ctx.set_changes("mesh", Changes.all())
+        else:
+            ctx.set_changes("mesh", Changes.rows(np.union1d(self.vids[rows], timing_verts)))
+        ctx.report_rows(int(rows.size))
+
+    def _update_windows(self, timing: Timing | None, ctx: ComputeContext
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Apply timing changes; return the curve rows and the vertices whose window changed."""
+        empty = np.zeros(0, dtype=np.int64)
+        if timing is None:
+            s = ctx.settings
+            if self.window_source == (s.frame_start, s.frame_end):
+                return empty, empty
+            self.window_source = (s.frame_start, s.frame_end)
+            self.timing_start[:] = s.frame_start
+            self.timing_end[:] = s.frame_end
+            all_rows = np.arange(self.vids.size, dtype=np.int64)
+            self.index.update(all_rows, self.timing_start[self.vids], self.timing_end[self.vids])
+            return all_rows, np.arange(self.owner.size, dtype=np.int64)
+        changes = ctx.input_changes("timing")
+        easing = timing.easing if isinstance(timing.easing, Easing) else LINEAR
+        if changes.is_none and easing == self.easing:
+            return empty, empty
+        if changes.is_all or easing != self.easing:
+            self.easing = easing
+            self.easing_arrays = easing.kernel_arrays()
+            self.timing_start[:] = timing.start
+            self.timing_end[:] = timing.end
+            all_rows = np.arange(self.vids.size, dtype=np.int64)
+            self.index.update(all_rows, self.timing_start[self.vids], self.timing_end[self.vids])
+            return all_rows, np.arange(self.owner.size, dtype=np.int64)
+        verts = changes.indices
+        self.timing_start[verts] = timing.start[verts]
+        self.timing_end[verts] = timing.end[verts]
+        rows = self.owner[verts]
+        rows = np.unique(rows[rows >= 0])
+        if rows.size:
+            vids = self.vids[rows]
+            self.index.update(rows, self.timing_start[vids], self.timing_end[vids])
+        return rows, verts

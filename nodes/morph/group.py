@@ -1,0 +1,265 @@
+"""``morph.Group``: a control curve over several curve sets, and an edit that reshapes them.
+
+The group's *control curve* is the point-by-point centroid of its members'
+curves (``rest``); its edit is an offset per interior control point (the first
+and last point are pinned: every curve keeps its source and target vertex), so
+the edited control curve is ``rest + offsets``. Members receive the edit:
+
+``direct``
+    every member curve has the control curve's point count n; offset i is
+    added to each curve's point i. The centroid is display only: a change in
+    one member recomputes only that member's rows.
+``space``
+    member curves are expressed in the rotation-minimising frames of the rest
+    control curve and placed in the frames of the edited one
+    (:mod:`nodegraph_morph.geometry.curveframes`), so they follow its rotation
+    and may have any point count; the control curve has ``points`` points,
+    sampled from the members' curves at ``u = j / (points - 1)``. Here the
+    centroid shapes the result: when a member change moves the centroid, every
+    row of the group is recomputed (and reported); when it does not, only the
+    member's rows.
+
+Centroid weighting: ``uniform`` (every curve counts once) or ``displacement``
+(member-level: a member whose curves bow far from the straight source-target
+line pulls the control curve more; weight of member i at point j is
+``count_i (1 + d_ij / mean_d_j)`` with ``d_ij`` the distance of the member's
+centroid point from its straight chord).
+
+Output: the members' curves with the edit applied, each block's group path
+extended with this node's id; ``controls`` holds the members' control curves
+(``parent_path`` extended) and this group's :class:`ControlCurve`. Controls
+show each group's curve before the edits of enclosing groups.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from nodegraph_morph.changes import Changes
+from nodegraph_morph.geometry import splines
+from nodegraph_morph.geometry.curveframes import space_map
+from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
+from nodegraph_morph.params import Param
+from nodegraph_morph.registry import register
+from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet
+from nodes.morph._common import CURVE_KINDS, changed
+
+STRUCTURE_PARAMS = ("mode", "points", "kind", "alpha", "up")
+
+
+@register
+class Group(NodeType):
+    """Reshape many curves at once through a control curve (their centroid) and its edit."""
+
+    type_name = "morph.Group"
+    label = "Group"
+    inputs = (Input("members", CurveSet, "curve sets to group (base curves or groups)",
+                    multi=True),)
+    outputs = (Output("curves", CurveSet, "the members with the edit applied, and the "
+                      "group's control curve"),)
+    params = (
+        Param("mode", "enum", "direct", "direct: add offset i to point i of every curve; "
+              "space: members follow the control curve's frames (rotation)",
+              choices=("direct", "space")),
+        Param("centroid", "enum", "uniform", "control curve = centroid of the members, "
+              "uniform or displacement-weighted", choices=("uniform", "displacement")),
+        Param("edit", "array", np.zeros((0, 3)), "(n - 2, 3) offsets of the control curve's "
+              "interior points, in mesh units (empty = no edit)", shape=(None, 3)),
+        Param("points", "int", 4, "control-curve point count in space mode", minimum=2,
+              maximum=64),
+        Param("kind", "enum", "catmull-rom", "control-curve kind (space-mode frames, display)",
+              choices=CURVE_KINDS),
+        Param("alpha", "float", 0.5, "control-curve knot parameterisation (0.5 centripetal)",
+              minimum=0.0, maximum=1.0),
+        Param("up", "vector", (0.0, 1.0, 0.0), "space mode: reference direction of the "
+              "first frame", length=3),
+    )
+
+    def compute(self, ctx: ComputeContext) -> dict[str, Any]:
+        members: list[CurveSet] = ctx.input("members")
+        member_changes: list[Changes] = ctx.input_changes("members")
+        p = ctx.params
+        self._check_members(members)
+        mode = p["mode"]
+        n_ctrl = self._control_count(members, mode, p["points"])
+        edit = self._offsets(p["edit"], n_ctrl)
+        signature = (tuple(m.signature() for m in members), n_ctrl)
+        full = (ctx.full or getattr(self, "signature", None) != signature
+                or changed(ctx, STRUCTURE_PARAMS))
+        if full:
+            self._allocate(members, signature)
+        member_rows = self._member_rows(members, member_changes, full)
+        rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p, full)
+        edit_changed = full or changed(ctx, ("edit",))
+        all_rows = edit_changed or (mode == "space" and rest_changed)
+        if all_rows:
+            member_rows = [np.arange(m.count, dtype=np.int64) for m in members]
+        self.edit = edit
+        self._apply(members, member_rows, mode, p, all_rows)
+        out = self._output(members, ctx.node_id, mode, p["kind"])
+        if all_rows:
+            ctx.set_changes("curves", Changes.all())
+            ctx.report_rows(out.count)
+        else:
+            rows = [r + off for r, off in zip(member_rows, self.member_offsets, strict=True)]
+            idx = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+            ctx.set_changes("curves", Changes.rows(idx, assume_unique=True))
+            ctx.report_rows(idx.size)
+        return {"curves": out}
+
+    # -- checks --------------------------------------------------------------------
+    @staticmethod
+    def _check_members(members: list[CurveSet]) -> None:
+        counts = {m.vertex_count for m in members}
+        if len(counts) > 1:
+            listed = ", ".join(f"member {i}: {m.vertex_count}" for i, m in enumerate(members))
+            raise ValueError(f"input 'members': curve sets of different meshes ({listed} "
+                             "vertices)")
+
+    @staticmethod
+    def _control_count(members: list[CurveSet], mode: str, points: int) -> int:
+        if mode == "space":
+            return points
+        counts = sorted({b.point_count for m in members for b in m.blocks})
+        if len(counts) > 1:
+            raise ValueError("mode 'direct' needs members with one control-point count, got "
+                             f"{counts}; use mode 'space' for mixed counts")
+        return counts[0] if counts else 2
+
+    @staticmethod
+    def _offsets(edit: np.ndarray, n_ctrl: int) -> np.ndarray:
+        offsets = np.zeros((n_ctrl, 3))
+        if edit.shape[0] == 0:
+            return offsets
+        if edit.shape[0] != n_ctrl - 2:
+            raise ValueError(f"param 'edit' has {edit.shape[0]} rows, expected {n_ctrl - 2} "
+                             f"(the interior points of a {n_ctrl}-point control curve) or none")
+        offsets[1:-1] = edit
+        return offsets
+
+    # -- bookkeeping ---------------------------------------------------------------
+    def _allocate(self, members: list[CurveSet], signature: Any) -> None:
+        self.signature = signature
+        self.out_points = [[np.empty_like(b.points) for b in m.blocks] for m in members]
+        self.member_offsets = np.concatenate(
+            [[0], np.cumsum([m.count for m in members])[:-1]]).astype(np.int64)
+        self.sums: list[np.ndarray | None] = [None] * len(members)
+        self.rest: np.ndarray | None = None
+
+    @staticmethod
+    def _member_rows(members: list[CurveSet], changes: list[Changes], full: bool
+                     ) -> list[np.ndarray]:
+        if full:
+            return [np.arange(m.count, dtype=np.int64) for m in members]
+        return [c.resolve(m.count) for m, c in zip(members, changes, strict=True)]
+
+    # -- centroid ------------------------------------------------------------------
+    def _member_sum(self, member: CurveSet, mode: str, n_ctrl: int) -> np.ndarray:
+        total = np.zeros((n_ctrl, 3))
+        u = np.arange(n_ctrl) / (n_ctrl - 1)
+        for block in member.blocks:
+            if block.count == 0:
+                continue
+            if block.point_count == n_ctrl and (mode == "direct" or block.kind != "bspline"):
+                total += block.points.sum(axis=0)
+            else:
+                grid = np.broadcast_to(u, (block.count, n_ctrl))
+                total += splines.evaluate(block.points, grid, block.kind,
+                                          **dict(block.shape)).sum(axis=0)
+        return total
+
+    def _update_centroid(self, members: list[CurveSet], rows: list[np.ndarray], mode: str,
+                         n_ctrl: int, p: Any, full: bool) -> bool:
+        for i, member in enumerate(members):
+            if full or self.sums[i] is None or rows[i].size:
+                self.sums[i] = self._member_sum(member, mode, n_ctrl)
+        counts = np.array([m.count for m in members], dtype=np.float64)
+        sums = np.stack([s for s in self.sums if s is not None])
+        rest = _weighted_centroid(sums, counts, p["centroid"])
+        rest_changed = self.rest is None or not np.array_equal(rest, self.rest)
+        self.rest = rest
+        return rest_changed
+
+    # -- applying the edit ---------------------------------------------------------
+    def _apply(self, members: list[CurveSet], rows: list[np.ndarray], mode: str, p: Any,
+               all_rows: bool) -> None:
+        edited = self.rest + self.edit
+        if mode == "space" and all_rows:
+            self.maps = {}
+        for i, member in enumerate(members):
+            local = rows[i]
+            if local.size == 0:
+                continue
+            for b, block in enumerate(member.blocks):
+                lo = int(member.offsets[b])
+                hi = int(member.offsets[b + 1])
+                sel = local[(local >= lo) & (local < hi)] - lo
+                if sel.size == 0:
+                    continue
+                src = block.points[sel]
+                out = self.out_points[i][b]
+                if mode == "direct":
+                    res = src.copy()
+                    res[:, 1:-1] += self.edit[1:-1]
+                else:
+                    res = self._space(src, edited, p)
+                out[sel] = res
+
+    def _space(self, src: np.ndarray, edited: np.ndarray, p: Any) -> np.ndarray:
+        n = src.shape[1]
+        if n <= 2 or not np.any(self.edit):
+            return src.copy()
+        if n not in self.maps:
+            u = np.arange(1, n - 1) / (n - 1)
+            kind = p["kind"]
+            shape = {"alpha": p["alpha"]} if kind in ("catmull-rom", "cardinal",
+                                                      "kochanek-bartels") else {}
+            a, c_rest, c_edit = space_map(self.rest, edited, u, kind, shape, p["up"])
+            self.maps[n] = (a - np.eye(3), c_rest, c_edit - c_rest)
+        a_minus_i, c_rest, shift = self.maps[n]
+        res = src.copy()
+        inner = src[:, 1:-1]
+        res[:, 1:-1] = inner + shift + np.einsum("jab,rjb->rja", a_minus_i, inner - c_rest)
+        return res
+
+    # -- output --------------------------------------------------------------------
+    def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str) -> CurveSet:
+        blocks = []
+        controls: dict[str, ControlCurve] = {}
+        for i, member in enumerate(members):
+            for b, block in enumerate(member.blocks):
+                blocks.append(CurveBlock(block.vertex_ids, self.out_points[i][b], block.kind,
+                                         block.shape, (*block.group_path, node_id),
+                                         block.origin))
+            for gid, ctrl in member.controls.items():
+                controls[gid] = ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
+                                             (*ctrl.parent_path, node_id), ctrl.mode,
+                                             ctrl.kind, ctrl.curve_count)
+        rest = self.rest.copy()
+        total = sum(m.count for m in members)
+        controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)
+        source = next((m.source for m in members if m.source is not None), None)
+        vertex_count = members[0].vertex_count if members else 0
+        return CurveSet(tuple(blocks), controls, vertex_count, source)
+
+
+def _weighted_centroid(sums: np.ndarray, counts: np.ndarray, weighting: str) -> np.ndarray:
+    """Control points (n, 3) from member sums (P, n, 3) and curve counts (P,)."""
+    total = counts.sum()
+    if total == 0:
+        return np.zeros(sums.shape[1:])
+    if weighting == "uniform":
+        return sums.sum(axis=0) / total
+    present = counts > 0
+    centroids = sums[present] / counts[present, None, None]
+    n = centroids.shape[1]
+    s = (np.arange(n) / (n - 1))[None, :, None]
+    straight = centroids[:, :1] + s * (centroids[:, -1:] - centroids[:, :1])
+    bow = np.linalg.norm(centroids - straight, axis=2)                 # (P, n)
+    c = counts[present][:, None]
+    mean_bow = (c * bow).sum(axis=0) / c.sum()                          # (n,)
+    ratio = np.divide(bow, mean_bow, out=np.zeros_like(bow), where=mean_bow > 0)
+    weights = c * (1.0 + ratio)                                          # (P, n)
+    return (weights[..., None] * centroids).sum(axis=0) / weights.sum(axis=0)[:, None]

@@ -1,0 +1,270 @@
+"""``morph.TimingMap``: per-vertex timing windows from a field painted, computed and smoothed.
+
+Pipeline, per vertex (field values are dimensionless, frames are frames):
+
+1. **source** field ``d``: ``constant`` (``value``); ``gradient`` (position
+   along ``axis``, 0 at the lowest vertex, 1 at the highest; ``invert`` flips
+   it); ``falloff`` (distance to the point ``falloff_center`` or, when given,
+   the vertex set ``falloff_vertices``, divided by ``falloff_radius`` and
+   clamped to 1; Euclidean or geodesic along edges); ``painted`` (the
+   ``painted`` array, one value per vertex);
+2. **smooth**: ``smooth_iterations`` umbrella-Laplacian steps of strength
+   ``smooth_factor`` over the mesh edges (scipy.sparse);
+3. ``d = d * scale + offset``, then clamped to [``clamp_min``, ``clamp_max``]
+   when ``clamp`` is on;
+4. **window**: ``start = start_frame + d * spread``, ``end = start + duration``;
+5. **shift** both by ``shift_steps`` preset increments (a frame, a second at
+   the graph's fps, a tenth of the graph's frame range).
+
+``start_frame``, ``spread`` and ``duration`` default to the graph's first frame,
+half its range and half its range, so field 0 runs over the first half and
+field 1 over the second. ``duration`` must be positive: an empty or inverted
+window is a parameter error, never produced (``Timing`` documents how a
+consumer treats one from elsewhere).
+
+The easing maps normalised time to the curve parameter (see
+:mod:`nodegraph_morph.geometry.easing`).
+
+Incremental: the output reports exactly the vertices whose start or end
+changed. Repainting part of a ``painted`` source recomputes only the repainted
+vertices and the rings the smoothing spreads them over (cached smoothing
+iterates, bitwise equal to a full recompute).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from nodegraph_morph.changes import Changes
+from nodegraph_morph.geometry.easing import EASING_KINDS, Easing
+from nodegraph_morph.geometry.meshops import (
+    axis_gradient,
+    distance_to,
+    grow_rings,
+    smoothing_operator,
+    vertex_adjacency,
+)
+from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
+from nodegraph_morph.params import Param
+from nodegraph_morph.registry import register
+from nodegraph_morph.types import Mesh, Timing
+
+SHIFT_INCREMENTS = ("frame", "half-second", "second", "tenth-of-range")
+FIELD_PARAMS = ("source", "value", "axis", "invert", "falloff_center", "falloff_vertices",
+                "falloff_radius", "falloff_metric", "smooth_iterations", "smooth_factor")
+EASING_PARAMS = ("easing", "easing_power", "easing_points")
+
+
+def shift_frames(steps: int, increment: str, settings: Any) -> float:
+    """Frames moved by ``steps`` of the preset ``increment``."""
+    unit = {
+        "frame": 1.0,
+        "half-second": 0.5 * settings.fps,
+        "second": float(settings.fps),
+        "tenth-of-range": 0.1 * (settings.frame_end - settings.frame_start),
+    }[increment]
+    return steps * unit
+
+
+@register
+class TimingMap(NodeType):
+    """Per-vertex start and end frames from a constant, gradient, falloff or painted field."""
+
+    type_name = "morph.TimingMap"
+    label = "Timing Map"
+    inputs = (Input("mesh", Mesh, "the mesh the timing belongs to (positions, edges)"),)
+    outputs = (Output("timing", Timing, "per-vertex windows and the easing"),)
+    params = (
+        Param("source", "enum", "constant", "where the field comes from",
+              choices=("constant", "gradient", "falloff", "painted")),
+        Param("value", "float", 0.0, "constant field value"),
+        Param("axis", "vector", (0.0, 1.0, 0.0), "gradient direction (field 0 -> 1 along it)",
+              length=3),
+        Param("invert", "bool", False, "gradient / falloff: use 1 - field"),
+        Param("falloff_center", "vector", (0.0, 0.0, 0.0), "falloff: point the distance is "
+              "measured from", length=3),
+        Param("falloff_vertices", "array", np.zeros(0, np.int64), "falloff: vertex ids to "
+              "measure from instead of the point", dtype="i", shape=(None,)),
+        Param("falloff_radius", "float", 1.0, "falloff: distance at which the field reaches 1 "
+              "(mesh units)", minimum=1e-12),
+        Param("falloff_metric", "enum", "euclidean", "falloff: straight-line or along the "
+              "surface edges (geodesic, needs falloff_vertices)",
+              choices=("euclidean", "geodesic")),
+        Param("painted", "array", np.zeros(0), "painted field, one value per vertex "
+              "(empty = zeros)", shape=(None,)),
+        Param("smooth_iterations", "int", 0, "Laplacian smoothing steps of the field",
+              minimum=0, maximum=1000),
+        Param("smooth_factor", "float", 0.5, "strength of one smoothing step", minimum=0.0,
+              maximum=1.0),
+        Param("scale", "float", 1.0, "field multiplier (after smoothing)"),
+        Param("offset", "float", 0.0, "added to the field (after scale)"),
+        Param("clamp", "bool", True, "clamp the field to [clamp_min, clamp_max]"),
+        Param("clamp_min", "float", 0.0, "lower clamp of the field"),
+        Param("clamp_max", "float", 1.0, "upper clamp of the field"),
+        Param("start_frame", "float", None, "frame where field 0 starts (default: the "
+              "graph's first frame)", optional=True),
+        Param("spread", "float", None, "frames later that field 1 starts (default: half "
+              "the graph's range; negative = field 1 leads)", optional=True),
+        Param("duration", "float", None, "frames each vertex travels (default: half the "
+              "graph's range); must be > 0", optional=True, minimum=1e-6),
+        Param("shift_steps", "int", 0, "shift every window by this many increments"),
+        Param("shift_increment", "enum", "frame", "size of one shift step",
+              choices=SHIFT_INCREMENTS),
+        Param("easing", "enum", "linear", "normalised time -> curve parameter",
+              choices=EASING_KINDS),
+        Param("easing_power", "float", 2.0, "exponent of ease-in / ease-out", minimum=1.0,
+              maximum=16.0),
+        Param("easing_points", "array", np.array([[0.0, 0.0], [1.0, 1.0]]), "custom easing: "
+              "(P, 2) points from (0, 0) to (1, 1), monotone", shape=(None, 2)),
+    )
+
+    def compute(self, ctx: ComputeContext) -> dict[str, Any]:
+        mesh: Mesh = ctx.input("mesh")
+        p = ctx.params
+        easing = self._easing(p)
+        mesh_changes = ctx.input_changes("mesh")
+        topology_same = getattr(self, "topology", None) == mesh.topology_key
+        positions_matter = p["source"] in ("gradient", "falloff")
+        incremental = (not ctx.full and topology_same and hasattr(self, "start")
+                       and not (positions_matter and not mesh_changes.is_none))
+        painted = self._painted(p, mesh.vertex_count)
+        settings = (ctx.settings.frame_start, ctx.settings.frame_end, ctx.settings.fps)
+        incremental = incremental and settings == getattr(self, "settings", None)
+        self.settings = settings
+        if (incremental and p["source"] == "painted"
+                and set(ctx.changed_params) <= {"painted"} and easing == self.easing):
+            region = self._repaint(painted, mesh)
+            start, end = self.start.copy(), self.end.copy()
+            start[region], end[region] = self._windows(
+                self._post(self.iterates[-1][region], p), p, ctx.settings)
+            moved = (start[region] != self.start[region]) | (end[region] != self.end[region])
+            changes = Changes.rows(region[moved], assume_unique=True)
+            ctx.report_rows(region.size)
+        else:
+            field = self._full_field(p, mesh, painted)
+            start, end = self._windows(field, p, ctx.settings)
+            if incremental and easing == getattr(self, "easing", None):
+                rows = np.flatnonzero((start != self.start) | (end != self.end))
+                changes = Changes.rows(rows, assume_unique=True)
+            else:
+                changes = Changes.all()
+        for array in (start, end):
+            array.flags.writeable = False
+        self.topology = mesh.topology_key
+        self.start, self.end, self.easing = start, end, easing
+        ctx.set_changes("timing", changes)
+        return {"timing": Timing(start, end, easing)}
+
+    # -- pieces --------------------------------------------------------------------
+    @staticmethod
+    def _easing(p: Any) -> Easing:
+        try:
+            return Easing(p["easing"], p["easing_power"], p["easing_points"])
+        except ValueError as exc:
+            raise ValueError(f"param 'easing_points': {exc}") from None
+
+    @staticmethod
+    def _painted(p: Any, n: int) -> np.ndarray:
+        painted = p["painted"]
+        if painted.size == 0:
+            return np.zeros(n)
+        if painted.shape[0] != n:
+            raise ValueError(f"param 'painted' has {painted.shape[0]} values, the mesh has "
+                             f"{n} vertices")
+        return painted
+
+    def _operator(self, mesh: Mesh, factor: float) -> Any:
+        key = (mesh.topology_key, factor)
+        if getattr(self, "operator_key", None) != key:
+            self.adjacency = vertex_adjacency(mesh.faces, mesh.vertex_count)
+            self.operator = smoothing_operator(self.adjacency, factor)
+            self.operator_key = key
+        return self.operator
+
+    def _source_field(self, p: Any, mesh: Mesh, painted: np.ndarray) -> np.ndarray:
+        source = p["source"]
+        n = mesh.vertex_count
+        if source == "constant":
+            return np.full(n, p["value"])
+        if source == "painted":
+            return np.array(painted, dtype=np.float64)
+        if source == "gradient":
+            try:
+                field = axis_gradient(mesh.vertices, p["axis"])
+            except ValueError as exc:
+                raise ValueError(f"param 'axis': {exc}") from None
+        else:
+            seeds = p["falloff_vertices"]
+            if seeds.size and (seeds.min() < 0 or seeds.max() >= n):
+                raise ValueError(f"param 'falloff_vertices': ids must lie in [0, {n})")
+            if p["falloff_metric"] == "geodesic":
+                if seeds.size == 0:
+                    raise ValueError("param 'falloff_metric' is geodesic: give "
+                                     "falloff_vertices to measure from")
+                self._operator(mesh, p["smooth_factor"])
+                dist = distance_to(mesh.vertices, vertex_ids=seeds, metric="geodesic",
+                                   adjacency=self.adjacency, limit=p["falloff_radius"])
+            elif seeds.size:
+                dist = distance_to(mesh.vertices, vertex_ids=seeds)
+            else:
+                dist = distance_to(mesh.vertices, points=np.array(p["falloff_center"]))
+            field = np.minimum(dist / p["falloff_radius"], 1.0)
+        return 1.0 - field if p["invert"] else field
+
+    def _full_field(self, p: Any, mesh: Mesh, painted: np.ndarray) -> np.ndarray:
+        x = self._source_field(p, mesh, painted)
+        k = p["smooth_iterations"]
+        self.iterates = [x]
+        if k:
+            step = self._operator(mesh, p["smooth_factor"])
+            for _ in range(k):
+                x = step @ x
+                self.iterates.append(x)
+        self.field_params = dict(p)
+        return self._post(x, p)
+
+    def _repaint(self, painted: np.ndarray, mesh: Mesh) -> np.ndarray:
+        """Smoothing redone only where the repaint reaches (bitwise equal to a full pass).
+
+        Returns the vertices whose smoothed field may have changed.
+        """
+        p = self.field_params
+        first = self.iterates[0]
+        region = np.flatnonzero(painted != first)
+        x0 = first.copy()
+        x0[region] = painted[region]
+        iterates = [x0]
+        k = len(self.iterates) - 1
+        if k:
+            step = self._operator(mesh, p["smooth_factor"])
+            for j in range(1, k + 1):
+                region = grow_rings(self.adjacency, region, 1)
+                x = self.iterates[j].copy()
+                x[region] = step[region] @ iterates[-1]
+                iterates.append(x)
+        self.iterates = iterates
+        self.field_params = {**p, "painted": painted}
+        return region
+
+    @staticmethod
+    def _post(x: np.ndarray, p: Any) -> np.ndarray:
+        field = x * p["scale"] + p["offset"]
+        if p["clamp"]:
+            field = np.clip(field, p["clamp_min"], p["clamp_max"])
+        return field
+
+    @staticmethod
+    def _windows(field: np.ndarray, p: Any, settings: Any) -> tuple[np.ndarray, np.ndarray]:
+        span = settings.frame_end - settings.frame_start
+        start_frame = settings.frame_start if p["start_frame"] is None else p["start_frame"]
+        spread = 0.5 * span if p["spread"] is None else p["spread"]
+        duration = 0.5 * span if p["duration"] is None else p["duration"]
+        if not duration > 0.0:
+            raise ValueError(f"the window duration must be > 0 frames, got {duration:g} (set "
+                             "param 'duration', or give the graph a frame range)")
+        shift = shift_frames(p["shift_steps"], p["shift_increment"], settings)
+        start = (start_frame + shift) + field * spread
+        end = start + duration
+        return start, end
