@@ -14,8 +14,10 @@ The Python API::
     mesh = g.evaluate(morph, frame=12)      # Mesh: .vertices (V, 3), .faces (F, 3)
     ngm.save(g, "morph.json")
     g2 = ngm.load("morph.json")
+    ngm.bake(g, "1:48", "morph.usdc", workers=2)   # or .glb, .npz, a directory of .obj
 """
 
+from nodegraph_morph.bake import BakeError, BakeResult, FrameRange, bake
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.errors import (
     ConnectError,
@@ -37,10 +39,13 @@ from nodegraph_morph.types import CurveSet, Mesh, Selection, Timing
 __version__ = "0.1.0"
 
 __all__ = [
+    "BakeError",
+    "BakeResult",
     "Changes",
     "ConnectError",
     "CurveSet",
     "CycleError",
+    "FrameRange",
     "Graph",
     "GraphError",
     "GraphFileError",
@@ -56,6 +61,7 @@ __all__ = [
     "Timing",
     "UnknownNodeTypeError",
     "__version__",
+    "bake",
     "load",
     "read_mesh",
     "save",

@@ -90,23 +90,48 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_bake(args: argparse.Namespace) -> int:
-    graph = _load(args.graph)
-    node = _pick_node(graph, args.node)
-    try:
-        frames = parse_frames(args.frames) if args.frames else None
-    except ValueError as exc:
-        raise CliError(f"--frames: {exc}") from None
-    if frames is None:
-        from nodegraph_morph.bake import FrameRange
+    from nodegraph_morph.bake import LOCAL
 
-        frames = FrameRange(graph.settings.frame_start, graph.settings.frame_end)
-    frame_list = frames.frames()
-    bar = ProgressBar(len(frame_list), f"bake {node.name}")
-    t0 = time.perf_counter()
-    written = bake(graph, frame_list, args.output, node=node, format=args.format, progress=bar)
-    seconds = time.perf_counter() - t0
-    print(f"wrote {len(written)} {args.format} files to {args.output} in {seconds:.2f} s")
+    frames = None
+    if args.frames:
+        try:
+            frames = parse_frames(args.frames)
+        except ValueError as exc:
+            raise CliError(f"--frames: {exc}") from None
+    scheduler = args.scheduler or (LOCAL if args.dask else None)
+    # The bar is told the frame count with each update (the bake resolves the frames).
+    bar = ProgressBar(0, f"bake {args.node or Path(args.graph).stem}")
+    result = bake(
+        args.graph, frames, args.output, node=args.node, format=args.format,
+        workers=args.workers, scheduler=scheduler, chunk_size=args.chunk_size,
+        retries=args.retries, shared_fs=args.shared_fs, color=args.color,
+        meters_per_unit=args.meters_per_unit, up_axis=args.up_axis,
+        interpolation=args.interpolation, progress=bar,
+    )
+    for line in result.retries:
+        print(f"retried: {line}", file=sys.stderr)
+    for line in result.warnings:
+        print(f"warning: {line}", file=sys.stderr)
+    print(result.summary())
     return 0
+
+
+def _whole_number(text: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"expected a number >= {minimum}, got {value}")
+    return value
+
+
+def _count(text: str) -> int:
+    return _whole_number(text, 1)
+
+
+def _retries(text: str) -> int:
+    return _whole_number(text, 0)
 
 
 def static_faults(graph: Graph) -> list[str]:
@@ -244,12 +269,44 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--stats", action="store_true", help="print per-node evaluation stats")
     p.set_defaults(func=cmd_eval)
 
-    p = sub.add_parser("bake", help="evaluate a frame range and write one file per frame")
+    p = sub.add_parser(
+        "bake",
+        help="evaluate a frame range: a sequence of files, a USD/glTF file or a point cache",
+        description="Bake a node over a frame range. OUTPUT is a directory (one file per frame, "
+        "--format), a '#' template (out/body.####.ply), or one .usd/.usda/.usdc stage, .glb "
+        "(morph targets) or .npz point cache. Baking a mesh.Export node uses its path and "
+        "settings. Frames run in this process, in --workers processes, or on Dask.",
+    )
     p.add_argument("graph", help="graph JSON file")
     p.add_argument("--frames", help="START:END[:STEP], end included (default: the graph's range)")
-    p.add_argument("--node", help="node to evaluate (default: the graph's output node)")
-    p.add_argument("-o", "--output", required=True, help="output directory")
-    p.add_argument("--format", choices=SEQUENCE_FORMATS, default="obj", help="file format")
+    p.add_argument("--node", help="node to bake (default: the graph's output node)")
+    p.add_argument("-o", "--output",
+                   help="output directory, '#' template or file (default: a mesh.Export "
+                   "node's path)")
+    p.add_argument("--format", choices=SEQUENCE_FORMATS,
+                   help="file format of a directory output (default: obj)")
+    p.add_argument("--workers", type=_count, metavar="N",
+                   help="evaluate in N processes, a contiguous frame range each (with --dask: "
+                   "N LocalCluster workers; with --scheduler: N frame ranges)")
+    p.add_argument("--dask", action="store_true",
+                   help="bake on a Dask LocalCluster started for the bake")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="bake on an existing Dask cluster (tcp://host:8786)")
+    p.add_argument("--chunk-size", type=_count, metavar="FRAMES",
+                   help="frames per worker task (default: one range per worker)")
+    p.add_argument("--retries", type=_retries, default=2, metavar="N",
+                   help="resubmit a failed Dask task up to N times (default: 2)")
+    p.add_argument("--shared-fs", action="store_true",
+                   help="Dask workers share this file system: read inputs and write sequence "
+                   "files in place (default: inputs travel as bytes, this process writes)")
+    p.add_argument("--color", metavar="ATTR",
+                   help="colour vertices by a mesh attribute (USD displayColor, glTF COLOR_0, "
+                   "PLY colours), e.g. covered, group_id_0, timing_start")
+    p.add_argument("--meters-per-unit", type=float, metavar="M",
+                   help="USD metersPerUnit / glTF scale (default: 1)")
+    p.add_argument("--up-axis", choices=("Y", "Z"), help="the mesh's up axis (default: Y)")
+    p.add_argument("--interpolation", choices=("LINEAR", "STEP"),
+                   help="glTF weights between frames (default: LINEAR)")
     p.set_defaults(func=cmd_bake)
 
     p = sub.add_parser("validate", help="check a graph file; one line per fault")

@@ -81,31 +81,103 @@ def frame_path(template: str, frame: float) -> str:
 
 @register
 class Export(NodeType):
-    """Write the incoming mesh to a file on every evaluation (OBJ, PLY, GLB, NPZ).
+    """Write the incoming mesh to files, like a Houdini ROP; the mesh passes through.
 
-    A run of ``#`` in the path becomes the frame number (``out/frame_####.obj``).
-    The mesh passes through unchanged.
+    ``frames = current`` (default): every evaluation writes the evaluated frame
+    to ``path``: OBJ, PLY, GLB or NPZ (one mesh), or USD (``.usd``/``.usda``/
+    ``.usdc``: a stage with one time sample at the frame). A run of ``#`` in the
+    path becomes the frame number (``out/frame_####.obj``); without one, each
+    evaluation overwrites the same file.
+
+    ``frames = range``: evaluating writes nothing (scrubbing does not touch
+    files); ``nodegraph-morph bake GRAPH --node NAME`` (or
+    ``nodegraph_morph.bake(graph, node=NAME)``) renders the node: it bakes the
+    mesh flowing in over ``range_start``..``range_end`` step ``range_step``
+    (the graph's range by default) to ``path``: an animated USD stage, a ``.glb``
+    with morph targets, an ``.npz`` point cache, or a ``#`` sequence of OBJ, PLY
+    or NPZ files; with ``--workers`` or Dask as any bake. ``color``,
+    ``meters_per_unit``, ``up_axis`` and ``interpolation`` apply to both modes
+    where the format has them.
     """
 
     type_name = "mesh.Export"
     uses_frame = True
+    USD_EXTENSIONS = (".usd", ".usda", ".usdc")
+    writes_files = True  # path names an output: a Dask bake does not ship it as an input
+    bake_input = "mesh"  # baking this node bakes the mesh connected here
     inputs = (Input("mesh", Mesh, "the mesh to write"),)
     outputs = (Output("mesh", Mesh, "the same mesh, passed through"),)
     params = (
         Param("path", "path", "", "output file, relative to the graph file ("
-              + ", ".join(WRITE_FORMATS) + "); '#' runs become the frame number"),
-        Param("enabled", "bool", True, "write the file when evaluated"),
+              + ", ".join((*WRITE_FORMATS, *USD_EXTENSIONS)) + "); '#' runs become the frame "
+              "number"),
+        Param("enabled", "bool", True, "write files (on evaluation, or when baked)"),
+        Param("frames", "enum", "current", "'current': write each evaluated frame; 'range': "
+              "write the frame range when the node is baked", choices=("current", "range")),
+        Param("range_start", "float", None, "first frame baked in 'range' mode (default: the "
+              "graph's first frame)", optional=True),
+        Param("range_end", "float", None, "last frame baked in 'range' mode (default: the "
+              "graph's last frame)", optional=True),
+        Param("range_step", "float", 1.0, "frame step in 'range' mode", minimum=1e-3),
+        Param("color", "string", None, "vertex attribute to colour by (USD displayColor, glTF "
+              "COLOR_0, PLY colours), e.g. covered, group_id_0, timing_start", optional=True),
+        Param("meters_per_unit", "float", 1.0, "length of one mesh unit in metres (USD "
+              "metersPerUnit, glTF node scale)", minimum=1e-9),
+        Param("up_axis", "enum", "Y", "the mesh's up axis (USD upAxis; glTF is Y-up: a Z-up "
+              "mesh gets a node rotation)", choices=("Y", "Z")),
+        Param("interpolation", "enum", "LINEAR", "glTF weights between baked frames",
+              choices=("LINEAR", "STEP")),
     )
+
+    @classmethod
+    def bake_settings(cls, params: Any, settings: Any, base_dir: Any) -> dict[str, Any]:
+        """Defaults of a bake of this node: output path, frames (in 'range' mode), options.
+
+        Raises ``ValueError`` when the node cannot be baked (disabled, no path).
+        """
+        from pathlib import Path
+
+        from nodegraph_morph.bake import FrameRange
+
+        if not params["enabled"]:
+            raise ValueError("param 'enabled' is off: nothing to bake")
+        if not params["path"]:
+            raise ValueError("param 'path' is empty: choose an output file")
+        path = Path(params["path"]).expanduser()
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        values: dict[str, Any] = {
+            "out": str(path),
+            "color": params["color"] or None,
+            "meters_per_unit": params["meters_per_unit"],
+            "up_axis": params["up_axis"],
+            "interpolation": params["interpolation"],
+        }
+        if params["frames"] == "range":
+            start = settings.frame_start if params["range_start"] is None else params["range_start"]
+            end = settings.frame_end if params["range_end"] is None else params["range_end"]
+            if end < start:
+                raise ValueError(f"param 'range_end' ({end:g}) is before the start ({start:g})")
+            values["frames"] = FrameRange(start, end, params["range_step"])
+        return values
 
     def compute(self, ctx: ComputeContext) -> dict[str, Any]:
         mesh = ctx.input("mesh")
         ctx.set_changes("mesh", ctx.input_changes("mesh"))
-        if ctx.params["enabled"]:
+        if ctx.params["enabled"] and ctx.params["frames"] == "current":
             if not ctx.params["path"]:
                 raise ValueError("param 'path' is empty: choose an output file")
             path = ctx.resolve_path(frame_path(ctx.params["path"], ctx.frame))
             try:
-                write_mesh(mesh, path)
+                if path.suffix.lower() in self.USD_EXTENSIONS:
+                    from nodegraph_morph.export.usd import write_usd_frame
+
+                    write_usd_frame(mesh, path, ctx.frame, ctx.settings.fps, name=ctx.node_name,
+                                    color=ctx.params["color"] or None,
+                                    meters_per_unit=ctx.params["meters_per_unit"],
+                                    up_axis=ctx.params["up_axis"])
+                else:
+                    write_mesh(mesh, path)
             except NodegraphError as exc:
                 raise ValueError(f"param 'path': {exc}") from None
         return {"mesh": mesh}

@@ -21,15 +21,18 @@ crate, like ``.usdc``.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 
-from nodegraph_morph.export.animation import AnimationWriter
+from nodegraph_morph.export.animation import AnimationWriter, ExportOptions
 from nodegraph_morph.export.errors import BakeError
+from nodegraph_morph.export.samples import sample_from_mesh
+from nodegraph_morph.types import Mesh
 
-__all__ = ["USD_EXTENSIONS", "UsdWriter", "require_usd"]
+__all__ = ["USD_EXTENSIONS", "UsdWriter", "require_usd", "write_usd_frame"]
 
 USD_EXTENSIONS = (".usd", ".usda", ".usdc")
 
@@ -116,3 +119,21 @@ class UsdWriter(AnimationWriter):
     def _release(self) -> None:
         self.stage = None
         self.mesh = self.points_attr = self.extent_attr = None
+
+
+def write_usd_frame(mesh: Mesh, path: str | os.PathLike[str], frame: float, fps: float, *,
+                    name: str = "mesh", color: str | None = None, meters_per_unit: float = 1.0,
+                    up_axis: str = "Y") -> Path:
+    """Write one frame of ``mesh`` as a USD stage (one time sample at ``frame``), atomically."""
+    target = Path(path)
+    if not target.parent.is_dir():
+        raise BakeError(f"{target}: the directory {target.parent} does not exist")
+    options = ExportOptions(name=name, fps=fps, color=color, meters_per_unit=meters_per_unit,
+                            up_axis=up_axis, comment=f"written by nodegraph-morph, frame {frame:g}")
+    writer = UsdWriter(target, [frame], options)
+    try:
+        writer.add(sample_from_mesh(0, frame, mesh, writer.points_dtype, color))
+        return writer.commit()
+    except BaseException:
+        writer.abort()
+        raise
