@@ -1,0 +1,129 @@
+"""morph.Group: control curve = centroid, direct and space edits, hierarchy, incrementality."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _morph_helpers import bent, grid
+
+import nodegraph_morph as ngm
+
+
+def two_regions(mode: str = "direct", k_right: int = 2):
+    """Grid split into left / right halves, each its own BaseCurves and Group, under a root."""
+    v, f = grid(10, 8)
+    g = ngm.Graph(settings={"frame_start": 1, "frame_end": 11})
+    src = g.add_node("morphtest.ArrayMesh", name="src", vertices=v, faces=f)
+    dst = g.add_node("morphtest.ArrayMesh", name="dst", vertices=bent(v), faces=f)
+    left_ids = np.flatnonzero(v[:, 0] < 0.5)
+    right_ids = np.flatnonzero(v[:, 0] >= 0.5)
+    nodes = {}
+    for side, ids, k in (("left", left_ids, 2), ("right", right_ids, k_right)):
+        base = g.add_node("morph.BaseCurves", name=f"base_{side}", vertices="indices",
+                          indices=ids, intermediate=k, up=(1, 0, 0))
+        g.connect(src, "mesh", base, "source")
+        g.connect(dst, "mesh", base, "target")
+        grp = g.add_node("morph.Group", name=f"grp_{side}", mode=mode)
+        g.connect(base, "curves", grp, "members")
+        nodes[side] = (base, grp, ids)
+    root = g.add_node("morph.Group", name="root", mode=mode)
+    g.connect(nodes["left"][1], "curves", root, "members")
+    g.connect(nodes["right"][1], "curves", root, "members")
+    morph = g.add_node("morph.CurveMorph", name="morph")
+    g.connect(root, "curves", morph, "curves")
+    return g, nodes, root, morph, v
+
+
+def test_control_curve_is_the_centroid_and_the_edit_moves_interior_points_only():
+    g, nodes, _root, _, _v = two_regions()
+    before = g.evaluate(nodes["left"][1]).copy()  # outputs are updated in place: keep a copy
+    ctrl = before.controls[nodes["left"][1].id]
+    points = before.blocks[0].points
+    assert np.allclose(ctrl.rest, points.mean(axis=0))
+    g.set_param(nodes["left"][1], "edit", [[0, 0.2, 0], [0, 0.1, 0]])
+    after = g.evaluate(nodes["left"][1])
+    moved = after.blocks[0].points - points
+    assert np.allclose(moved[:, 1], [0, 0.2, 0]) and np.allclose(moved[:, 2], [0, 0.1, 0])
+    assert np.array_equal(after.blocks[0].points[:, [0, -1]], points[:, [0, -1]])
+    assert np.allclose(after.controls[nodes["left"][1].id].points[1], ctrl.rest[1] + [0, .2, 0])
+
+
+def test_every_curve_carries_its_group_path_and_the_controls_nest():
+    g, nodes, root, _, _v = two_regions()
+    out = g.evaluate(root)
+    left, right = nodes["left"][1].id, nodes["right"][1].id
+    assert [b.group_path for b in out.blocks] == [(left, root.id), (right, root.id)]
+    assert out.controls[left].parent_path == (root.id,)
+    assert out.controls[root.id].parent_path == ()
+    assert out.controls[root.id].curve_count == 80
+
+
+def test_direct_mode_refuses_members_with_different_point_counts():
+    g, _nodes, root, _, _v = two_regions(k_right=3)
+    with pytest.raises(ngm.NodeComputeError, match="use mode 'space'"):
+        g.evaluate(root)
+
+
+def test_space_mode_takes_members_of_different_point_counts_and_follows_rotation():
+    g, _nodes, root, _, _v = two_regions(mode="space", k_right=3)
+    rest = g.evaluate(root).copy()
+    ctrl = rest.controls[root.id]
+    assert ctrl.points.shape == (4, 3)
+    # Rotate the control curve's interior about its chord: members swing with it.
+    g.set_param(root, "edit", [[0, 0.3, 0], [0, 0.3, 0]])
+    edited = g.evaluate(root)
+    for b_rest, b_edit in zip(rest.blocks, edited.blocks, strict=True):
+        assert np.array_equal(b_rest.points[:, [0, -1]], b_edit.points[:, [0, -1]])
+        assert np.all(np.isfinite(b_edit.points))
+        assert not np.allclose(b_rest.points, b_edit.points)
+
+
+def test_space_mode_with_no_edit_passes_curves_through_unchanged():
+    g, nodes, root, _, _v = two_regions(mode="space")
+    members = g.evaluate(nodes["left"][1]).copy()
+    out = g.evaluate(root)
+    assert np.array_equal(out.blocks[0].points, members.blocks[0].points)
+
+
+def test_displacement_weighting_pulls_the_control_curve_towards_the_dragged_member():
+    g, nodes, root, _, _v = two_regions()
+    g.set_param(nodes["left"][1], "edit", [[0, 1.0, 0], [0, 1.0, 0]])
+    uniform = g.evaluate(root).controls[root.id].rest
+    g.set_param(root, "centroid", "displacement")
+    weighted = g.evaluate(root).controls[root.id].rest
+    left = g.evaluate(nodes["left"][1]).controls[nodes["left"][1].id].points
+    assert np.linalg.norm(weighted[1] - left[1]) < np.linalg.norm(uniform[1] - left[1])
+    assert np.allclose(weighted[[0, -1]], uniform[[0, -1]])
+
+
+def test_an_edit_of_one_group_leaves_its_sibling_rows_untouched_downstream():
+    g, nodes, _root, morph, _v = two_regions()
+    g.evaluate(morph, frame=6)
+    g.set_param(nodes["left"][1], "edit", [[0, 0.2, 0], [0, 0.2, 0]])
+    g.evaluate(morph, frame=6)
+    stats = g.last_stats
+    n_left = nodes["left"][2].size
+    assert stats.rows("grp_left") == n_left
+    assert stats.rows("root") == n_left
+    assert stats.rows("morph") == n_left
+    assert "grp_right" not in stats.computed and "base_right" not in stats.computed
+
+
+def test_a_member_change_in_direct_mode_recomputes_only_that_member():
+    g, nodes, root, morph, _v = two_regions()
+    g.set_param(root, "edit", [[0, 0.1, 0], [0, 0.1, 0]])
+    g.evaluate(morph, frame=6)
+    g.set_params(nodes["right"][0], edit_vertices=[nodes["right"][2][7]],
+                 edit_offsets=[[[0, 0.3, 0], [0, 0, 0]]])
+    g.evaluate(morph, frame=6)
+    assert g.last_stats.rows("root") == 1 and g.last_stats.rows("morph") == 1
+
+
+def test_a_member_change_in_space_mode_moves_the_centroid_and_recomputes_the_group():
+    g, nodes, root, morph, _v = two_regions(mode="space")
+    g.set_param(root, "edit", [[0, 0.1, 0], [0, 0.1, 0]])
+    g.evaluate(morph, frame=6)
+    g.set_params(nodes["right"][0], edit_vertices=[nodes["right"][2][7]],
+                 edit_offsets=[[[0, 0.3, 0], [0, 0, 0]]])
+    g.evaluate(morph, frame=6)
+    assert g.last_stats.rows("root") == 80  # the centroid moved: every member follows
