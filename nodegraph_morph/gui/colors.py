@@ -1,0 +1,267 @@
+"""Colours: port and node colours on the canvas, per-vertex feedback colours in the viewport.
+
+Feedback colours turn mesh attributes (see :class:`nodegraph_morph.types.Mesh`)
+into one RGBA colour per vertex, plus a :class:`Legend` that explains them:
+
+``covered``            bool: vertices without a curve stand out in orange
+``group_id_<level>``   int (-1 = none): one colour per group, magenta for none
+``timing_start``,      frames: heat ramp over the graph's frame range
+``timing_end``
+``timing_progress``    derived from start/end at the current frame: 0 (waiting) to 1 (arrived)
+``roi``                bool: the sketch region of interest in yellow
+``bound_u``            curve parameter in [0, 1] inside the ROI, grey outside
+``color``              (V, 3) or (V, 4) floats in [0, 1], shown as they are
+
+Everything here is plain numpy; no Qt.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import hashlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "BASE_COLOR",
+    "FEEDBACK_MODES",
+    "Legend",
+    "category_colors",
+    "family_color",
+    "feedback_colors",
+    "feedback_modes",
+    "heat_ramp",
+    "port_color",
+]
+
+#: Surface colour when no feedback mode is active (RGBA in [0, 1]).
+BASE_COLOR = (0.72, 0.74, 0.78, 1.0)
+NEUTRAL = (0.42, 0.43, 0.46)
+HIGHLIGHT = (1.0, 0.55, 0.1)
+MISSING = (0.85, 0.1, 0.75)
+
+#: Canvas colour of each port type (RGB 0-255); other types get a colour from their name.
+PORT_COLORS: dict[str, tuple[int, int, int]] = {
+    "Mesh": (90, 170, 255),
+    "CurveSet": (250, 170, 60),
+    "Timing": (120, 220, 120),
+    "Selection": (230, 90, 200),
+    "Float": (200, 200, 200),
+}
+
+#: Canvas header colour of each node family (RGB 0-255).
+FAMILY_COLORS: dict[str, tuple[int, int, int]] = {
+    "mesh": (38, 64, 92),
+    "morph": (92, 62, 30),
+    "sketch": (40, 88, 60),
+}
+
+#: Feedback modes in menu order; ``group_id`` stands for every ``group_id_<level>``.
+FEEDBACK_MODES = (
+    "none", "covered", "group_id", "timing_start", "timing_end", "timing_progress",
+    "roi", "bound_u", "color",
+)
+
+
+def _name_hue(name: str) -> float:
+    digest = hashlib.blake2b(name.encode("utf-8"), digest_size=4).digest()
+    return int.from_bytes(digest, "little") / 2**32
+
+
+def port_color(type_name: str) -> tuple[int, int, int]:
+    """The canvas colour of a port type (RGB 0-255), stable for unknown types."""
+    if type_name in PORT_COLORS:
+        return PORT_COLORS[type_name]
+    r, g, b = colorsys.hsv_to_rgb(_name_hue(type_name), 0.55, 0.9)
+    return int(r * 255), int(g * 255), int(b * 255)
+
+
+def family_color(family: str) -> tuple[int, int, int]:
+    """The canvas node colour of a node family (the part of the type name before the dot)."""
+    if family in FAMILY_COLORS:
+        return FAMILY_COLORS[family]
+    r, g, b = colorsys.hsv_to_rgb(_name_hue(family), 0.45, 0.38)
+    return int(r * 255), int(g * 255), int(b * 255)
+
+
+# -- feedback -----------------------------------------------------------------------------
+@dataclass
+class Legend:
+    """What the feedback colours mean.
+
+    Attributes:
+        title: what is shown (the attribute).
+        entries: ``(label, (r, g, b))`` swatches, colours in [0, 1].
+        ramp: for continuous values, ``(low label, high label)``; the ramp is :func:`heat_ramp`.
+    """
+
+    title: str
+    entries: list[tuple[str, tuple[float, float, float]]] = field(default_factory=list)
+    ramp: tuple[str, str] | None = None
+
+
+_HEAT_STOPS = np.array(
+    [
+        [0.10, 0.15, 0.55],
+        [0.10, 0.55, 0.85],
+        [0.25, 0.80, 0.45],
+        [0.95, 0.85, 0.20],
+        [0.90, 0.25, 0.10],
+    ]
+)
+
+
+def heat_ramp(t: np.ndarray) -> np.ndarray:
+    """Colours (N, 3) in [0, 1] for values ``t`` (N,) in [0, 1]: blue, green, yellow, red."""
+    t = np.clip(np.nan_to_num(np.asarray(t, dtype=np.float64), nan=0.0), 0.0, 1.0)
+    x = t * (len(_HEAT_STOPS) - 1)
+    i = np.minimum(x.astype(np.int64), len(_HEAT_STOPS) - 2)
+    f = (x - i)[:, None]
+    return _HEAT_STOPS[i] * (1.0 - f) + _HEAT_STOPS[i + 1] * f
+
+
+def category_colors(ids: np.ndarray) -> np.ndarray:
+    """Distinct colours (N, 3) for integer ids (N,): golden-angle hues; id -1 is magenta."""
+    ids = np.asarray(ids, dtype=np.int64)
+    hue = np.mod(ids * 0.618033988749895 + 0.11, 1.0)
+    sat = 0.55 + 0.3 * np.mod(ids, 2)
+    val = 0.95 - 0.2 * np.mod(ids // 2, 2)
+    rgb = _hsv_to_rgb(hue, sat, val)
+    rgb[ids < 0] = MISSING
+    return rgb
+
+
+def _hsv_to_rgb(h: np.ndarray, s: np.ndarray, v: np.ndarray) -> np.ndarray:
+    i = np.floor(h * 6.0).astype(np.int64) % 6
+    f = h * 6.0 - np.floor(h * 6.0)
+    p, q, t = v * (1 - s), v * (1 - f * s), v * (1 - (1 - f) * s)
+    choices = [
+        np.stack(c, axis=-1)
+        for c in ((v, t, p), (q, v, p), (p, v, t), (p, q, v), (t, p, v), (v, p, q))
+    ]
+    out = np.empty(h.shape + (3,))
+    for k, c in enumerate(choices):
+        out[i == k] = c[i == k]
+    return out
+
+
+def feedback_modes(attributes: Mapping[str, np.ndarray] | list[str]) -> list[str]:
+    """The feedback modes the given mesh attributes support, in menu order (always ``none``)."""
+    names = set(attributes)
+    modes = ["none"]
+    if "covered" in names:
+        modes.append("covered")
+    modes += sorted(n for n in names if n.startswith("group_id_"))
+    for n in ("timing_start", "timing_end"):
+        if n in names:
+            modes.append(n)
+    if {"timing_start", "timing_end"} <= names:
+        modes.append("timing_progress")
+    for n in ("roi", "bound_u", "color"):
+        if n in names:
+            modes.append(n)
+    return modes
+
+
+def _rgba(rgb: np.ndarray) -> np.ndarray:
+    out = np.ones((rgb.shape[0], 4), dtype=np.float32)
+    out[:, :3] = rgb
+    return out
+
+
+def _bool_colors(mask: np.ndarray, on: tuple, off: tuple) -> np.ndarray:
+    rgb = np.empty((mask.shape[0], 3))
+    rgb[:] = off
+    rgb[mask] = on
+    return rgb
+
+
+def feedback_colors(
+    mode: str,
+    attributes: Mapping[str, np.ndarray],
+    vertex_count: int,
+    *,
+    frame: float = 0.0,
+    frame_range: tuple[float, float] = (0.0, 1.0),
+) -> tuple[np.ndarray | None, Legend | None]:
+    """Per-vertex RGBA colours (V, 4) float32 and their legend for a feedback ``mode``.
+
+    Returns ``(None, None)`` for ``"none"``, an unknown mode or a missing attribute
+    (the viewport then draws the plain surface colour).
+    """
+    attrs = attributes
+    n = vertex_count
+
+    def get(name: str) -> np.ndarray | None:
+        arr = attrs.get(name)
+        if arr is None or arr.shape[0] != n:
+            return None
+        return np.asarray(arr)
+
+    if mode == "covered":
+        covered = get("covered")
+        if covered is None:
+            return None, None
+        mask = covered.astype(bool).reshape(n, -1)[:, 0]
+        rgb = _bool_colors(mask, NEUTRAL, HIGHLIGHT)
+        count = int(n - mask.sum())
+        return _rgba(rgb), Legend(
+            "covered", [("curve", NEUTRAL), (f"no curve ({count})", HIGHLIGHT)]
+        )
+    if mode.startswith("group_id_"):
+        ids = get(mode)
+        if ids is None:
+            return None, None
+        ids = ids.astype(np.int64).reshape(n, -1)[:, 0]
+        rgb = category_colors(ids)
+        present = np.unique(ids)
+        entries = [("no group" if i < 0 else f"group {i}", tuple(category_colors(np.array([i]))[0]))
+                   for i in present[:12]]
+        if present.size > 12:
+            entries.append((f"... {present.size - 12} more", NEUTRAL))
+        return _rgba(rgb), Legend(mode, entries)
+    if mode in ("timing_start", "timing_end"):
+        values = get(mode)
+        if values is None:
+            return None, None
+        lo, hi = frame_range
+        t = (values.astype(np.float64).reshape(n, -1)[:, 0] - lo) / max(hi - lo, 1e-12)
+        return _rgba(heat_ramp(t)), Legend(mode, ramp=(f"frame {lo:g}", f"frame {hi:g}"))
+    if mode == "timing_progress":
+        start, end = get("timing_start"), get("timing_end")
+        if start is None or end is None:
+            return None, None
+        start = start.astype(np.float64).reshape(n, -1)[:, 0]
+        end = end.astype(np.float64).reshape(n, -1)[:, 0]
+        t = (frame - start) / np.maximum(end - start, 1e-12)
+        return _rgba(heat_ramp(t)), Legend(
+            f"progress at frame {frame:g}", ramp=("waiting", "arrived")
+        )
+    if mode == "roi":
+        roi = get("roi")
+        if roi is None:
+            return None, None
+        mask = roi.astype(bool).reshape(n, -1)[:, 0]
+        rgb = _bool_colors(mask, (0.95, 0.85, 0.2), NEUTRAL)
+        return _rgba(rgb), Legend("roi", [(f"in ROI ({int(mask.sum())})", (0.95, 0.85, 0.2)),
+                                          ("outside", NEUTRAL)])
+    if mode == "bound_u":
+        u = get("bound_u")
+        if u is None:
+            return None, None
+        u = u.astype(np.float64).reshape(n, -1)[:, 0]
+        roi = get("roi")
+        inside = np.isfinite(u) if roi is None else roi.astype(bool).reshape(n, -1)[:, 0]
+        rgb = heat_ramp(u)
+        rgb[~inside] = NEUTRAL
+        return _rgba(rgb), Legend("bound_u", [("outside ROI", NEUTRAL)], ramp=("u = 0", "u = 1"))
+    if mode == "color":
+        color = get("color")
+        if color is None or color.ndim != 2 or color.shape[1] not in (3, 4):
+            return None, None
+        rgba = np.ones((n, 4), dtype=np.float32)
+        rgba[:, : color.shape[1]] = np.clip(color, 0.0, 1.0)
+        return rgba, Legend("color (attribute)")
+    return None, None
