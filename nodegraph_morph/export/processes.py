@@ -12,13 +12,16 @@ and a script needs no ``if __name__ == "__main__"`` guard). A process with
 other threads (a GUI, a Dask client) would risk forking a lock held by one of
 them, so workers then come from a ``forkserver`` (a clean process that imported
 the engine once), or are spawned where that does not exist; the calling script
-then needs the usual ``__main__`` guard of :mod:`multiprocessing`.
+then needs the usual ``__main__`` guard of :mod:`multiprocessing`. The
+environment variable ``NODEGRAPH_MORPH_START_METHOD`` (``fork``, ``forkserver``,
+``spawn``) overrides the choice.
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing as mp
+import os
 import queue as queue_module
 import threading
 from collections.abc import Callable
@@ -38,15 +41,26 @@ _progress: Any = None
 _abort: Any = None
 
 
-def _context() -> mp.context.BaseContext:
+def _start_method() -> str:
     methods = mp.get_all_start_methods()
+    chosen = os.environ.get("NODEGRAPH_MORPH_START_METHOD")
+    if chosen:
+        if chosen not in methods:
+            raise BakeError(
+                f"NODEGRAPH_MORPH_START_METHOD={chosen!r} is not available here "
+                f"(available: {', '.join(methods)})"
+            )
+        return chosen
     if "fork" in methods and threading.active_count() == 1:
-        return mp.get_context("fork")
-    if "forkserver" in methods:
-        ctx = mp.get_context("forkserver")
+        return "fork"
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
+def _context() -> mp.context.BaseContext:
+    ctx = mp.get_context(_start_method())
+    if ctx.get_start_method() == "forkserver":
         ctx.set_forkserver_preload(_PRELOAD)
-        return ctx
-    return mp.get_context("spawn")
+    return ctx
 
 
 def _init_worker(progress: Any, abort: Any) -> None:

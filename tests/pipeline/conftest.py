@@ -1,0 +1,71 @@
+"""Pipeline-test fixtures: a copy of the example morph graph, test node types, a Dask cluster."""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+import _pipelinenodes
+
+_pipelinenodes.register_all()
+
+
+@pytest.fixture(autouse=True, scope="session")
+def pipeline_node_types():
+    """The ``pipetest.*`` node types, removed again when the session ends."""
+    yield
+    _pipelinenodes.unregister_all()
+
+
+@pytest.fixture
+def example(tmp_path: Path, graphs_dir: Path, meshes_dir: Path) -> Path:
+    """graphs/linear_morph.json (SMPL man -> woman, 6890 vertices, frames 1-24) copied with
+    its meshes into a fresh directory, so relative mesh paths resolve against the copy."""
+    (tmp_path / "graphs").mkdir()
+    (tmp_path / "data" / "meshes").mkdir(parents=True)
+    for name in ("smpl_man.obj", "smpl_woman.obj"):
+        shutil.copy(meshes_dir / name, tmp_path / "data" / "meshes" / name)
+    shutil.copy(graphs_dir / "linear_morph.json", tmp_path / "graphs" / "linear_morph.json")
+    return tmp_path / "graphs" / "linear_morph.json"
+
+
+def add_nodes(graph_file: Path, nodes: list[dict], output: str) -> Path:
+    """Append nodes fed by the morph (each record may name its 'input' node) to a graph file."""
+    doc = json.loads(graph_file.read_text())
+    previous = "morph"
+    for record in nodes:
+        record = dict(record)
+        src = record.pop("input", previous)
+        doc["nodes"].append({"position": [0.0, 0.0], "params": {}, **record})
+        doc["edges"].append({"from": [src, "mesh"], "to": [record["id"], "mesh"]})
+        previous = record["id"]
+    doc["settings"]["output"] = output
+    graph_file.write_text(json.dumps(doc, indent=1))
+    return graph_file
+
+
+@pytest.fixture(scope="session")
+def dask_cluster():
+    """A LocalCluster of two single-threaded worker processes (as on a farm), shared by the
+    session's Dask tests."""
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    yield cluster
+    cluster.close()
+
+
+@pytest.fixture(scope="session")
+def dask_client(dask_cluster):
+    distributed = pytest.importorskip("distributed")
+    with distributed.Client(dask_cluster) as client:
+        yield client

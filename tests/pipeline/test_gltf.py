@@ -1,0 +1,130 @@
+"""glTF binary export: morph targets and a weights animation that reproduce the baked frames."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pygltflib
+import pytest
+from _pipelinenodes import Paint
+from conftest import add_nodes
+
+import nodegraph_morph as ngm
+
+_COMPONENTS = {"SCALAR": 1, "VEC3": 3}
+_DTYPES = {5126: np.float32, 5125: np.uint32}
+
+
+def accessor_array(gltf, index: int) -> np.ndarray:
+    """An accessor's data as an (count, components) array, read from the GLB's binary chunk."""
+    acc = gltf.accessors[index]
+    view = gltf.bufferViews[acc.bufferView]
+    blob = gltf.binary_blob()
+    start = view.byteOffset + (acc.byteOffset or 0)
+    width = _COMPONENTS[acc.type]
+    data = np.frombuffer(blob, dtype=_DTYPES[acc.componentType], count=acc.count * width,
+                         offset=start)
+    return data.reshape(acc.count, width)
+
+
+def positions_at(gltf, t: float) -> np.ndarray:
+    """Vertex positions at time ``t`` (seconds): base + sum of weight * target, with the
+    weights sampled from the animation as a glTF player does."""
+    prim = gltf.meshes[0].primitives[0]
+    base = accessor_array(gltf, prim.attributes.POSITION).astype(np.float64)
+    if not prim.targets:
+        return base
+    sampler = gltf.animations[0].samplers[0]
+    times = accessor_array(gltf, sampler.input)[:, 0]
+    weights = accessor_array(gltf, sampler.output).reshape(len(times), len(prim.targets))
+    k = int(np.searchsorted(times, t, side="right")) - 1
+    k = min(max(k, 0), len(times) - 1)
+    if sampler.interpolation == "STEP" or k == len(times) - 1:
+        w = weights[k]
+    else:
+        s = (t - times[k]) / (times[k + 1] - times[k])
+        w = (1 - s) * weights[k] + s * weights[k + 1]
+    out = base.copy()
+    for weight, target in zip(w, prim.targets, strict=True):
+        if weight:
+            out += weight * accessor_array(gltf, target["POSITION"])
+    return out
+
+
+@pytest.mark.parametrize("interpolation", ["LINEAR", "STEP"])
+def test_the_weights_animation_reproduces_every_baked_frame(example: Path, tmp_path: Path,
+                                                            interpolation: str):
+    out = tmp_path / "morph.glb"
+    frames = [1.0, 4.0, 8.0, 16.0, 24.0]
+    ngm.bake(example, frames, out, interpolation=interpolation)
+    gltf = pygltflib.GLTF2().load(str(out))
+    sampler = gltf.animations[0].samplers[0]
+    assert sampler.interpolation == interpolation
+    assert gltf.animations[0].channels[0].target.path == "weights"
+    assert len(gltf.meshes[0].primitives[0].targets) == len(frames) - 1
+    assert gltf.meshes[0].extras["targetNames"][0] == "frame_0004"
+    assert gltf.animations[0].extras == {"frames": frames, "fps": 24.0}
+    graph = ngm.load(example)
+    for frame in frames:
+        expected = graph.evaluate("morph", frame=frame).vertices
+        got = positions_at(gltf, (frame - frames[0]) / 24.0)
+        np.testing.assert_allclose(got, expected, atol=2e-6)  # float32 vertex data
+
+
+def test_linear_playback_blends_neighbouring_frames(example: Path, tmp_path: Path):
+    out = tmp_path / "morph.glb"
+    ngm.bake(example, [1.0, 3.0], out)
+    gltf = pygltflib.GLTF2().load(str(out))
+    graph = ngm.load(example)
+    a, b = (graph.evaluate("morph", frame=f).vertices for f in (1.0, 3.0))
+    np.testing.assert_allclose(positions_at(gltf, 1 / 24), (a + b) / 2, atol=2e-6)
+
+
+def test_trimesh_reads_the_file_as_one_triangle_mesh(example: Path, tmp_path: Path):
+    import trimesh
+
+    out = tmp_path / "morph.glb"
+    ngm.bake(example, "1:6", out)
+    scene = trimesh.load(out, process=False)
+    (mesh,) = scene.geometry.values()
+    first = ngm.load(example).evaluate("morph", frame=1)
+    assert mesh.vertices.shape == first.vertices.shape
+    assert np.array_equal(np.asarray(mesh.faces), first.faces)
+    np.testing.assert_allclose(mesh.vertices, first.vertices, atol=1e-6)
+
+
+def test_position_accessors_carry_the_bounds_gltf_requires(example: Path, tmp_path: Path):
+    out = tmp_path / "morph.glb"
+    ngm.bake(example, "1:3", out)
+    gltf = pygltflib.GLTF2().load(str(out))
+    prim = gltf.meshes[0].primitives[0]
+    for index in [prim.attributes.POSITION] + [t["POSITION"] for t in prim.targets]:
+        data = accessor_array(gltf, index)
+        acc = gltf.accessors[index]
+        assert acc.min == pytest.approx(data.min(0).tolist())
+        assert acc.max == pytest.approx(data.max(0).tolist())
+
+
+def test_a_single_frame_is_a_static_mesh_and_z_up_gets_a_node_rotation(example: Path,
+                                                                       tmp_path: Path):
+    out = tmp_path / "still.glb"
+    ngm.bake(example, [12], out, up_axis="Z", meters_per_unit=0.01)
+    gltf = pygltflib.GLTF2().load(str(out))
+    assert gltf.animations == [] and not gltf.meshes[0].primitives[0].targets
+    node = gltf.nodes[0]
+    assert node.rotation == pytest.approx([-2 ** -0.5, 0.0, 0.0, 2 ** -0.5])
+    assert node.scale == [0.01, 0.01, 0.01]
+
+
+def test_vertex_colours_come_from_the_first_frame(example: Path, tmp_path: Path):
+    painted = add_nodes(example, [{"id": "paint", "type": Paint.type_name, "name": "paint",
+                                   "params": {"moving": True}}], "paint")
+    out = tmp_path / "painted.glb"
+    result = ngm.bake(painted, "1:3", out, color="covered")
+    gltf = pygltflib.GLTF2().load(str(out))
+    colors = accessor_array(gltf, gltf.meshes[0].primitives[0].attributes.COLOR_0)
+    covered = ngm.load(painted).evaluate("paint", frame=1).attributes["covered"]
+    assert np.array_equal(colors[covered], np.tile([1.0, 0.55, 0.1], (covered.sum(), 1))
+                          .astype(np.float32))
+    assert any("colours of frame 1 only" in w for w in result.warnings)
