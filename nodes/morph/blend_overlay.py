@@ -66,7 +66,7 @@ class BlendOverlay(NodeType):
         attr_name = p["weight_attribute"]
         full = (ctx.full or not hasattr(self, "delta") or self.delta.shape[0] != n
                 or any(name in ctx.changed_params for name in DELTA_PARAMS)
-                or not mask_changes.is_none
+                or (ctx.connected("mask") and not mask_changes.is_none)
                 or (attr_name and not mesh_rows.is_none))
         if full:
             vertex_weight = self._vertex_weight(p, n, ctx.input("mask"), mesh)
