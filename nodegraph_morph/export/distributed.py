@@ -55,7 +55,7 @@ def dask_client(scheduler: Any, workers: int | None) -> Iterator[tuple[Any, str]
     if scheduler == LOCAL:
         n = workers or os.cpu_count() or 1
         cluster = distributed.LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
             silence_logs=logging.ERROR,
         )
         try:
