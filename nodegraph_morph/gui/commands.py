@@ -14,14 +14,16 @@ which pushes them on the undo stack only when the engine accepted them.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import networkx as nx
 from PySide6.QtGui import QUndoCommand
 
-from nodegraph_morph.errors import GraphError, NodegraphError
+from nodegraph_morph.errors import ConnectError, CycleError, GraphError, NodegraphError
 from nodegraph_morph.graph import Graph, Link, Node
 from nodegraph_morph.params import values_equal
 from nodegraph_morph.types import Mesh
@@ -153,14 +155,17 @@ class EngineCommand(QUndoCommand):
 
 
 class AddNodes(EngineCommand):
-    """Add nodes (created, pasted or duplicated) and the links among them."""
+    """Add nodes (created, pasted or duplicated) and the links among them; optionally put
+    the display flag on a node in the same step."""
 
     def __init__(self, graph: Graph, records: list[NodeRecord], links: Iterable[Link] = (),
-                 text: str | None = None) -> None:
+                 text: str | None = None, display: str | None = None) -> None:
         names = ", ".join(r.name for r in records[:3]) + ("..." if len(records) > 3 else "")
         super().__init__(graph, text or f"add {names}")
         self.records = list(records)
         self.links = list(links)
+        self.display = display
+        self.old_display = display_id(graph)
 
     def apply(self) -> None:
         added: list[str] = []
@@ -173,10 +178,19 @@ class AddNodes(EngineCommand):
             for nid in reversed(added):
                 self.graph.remove_node(nid)
             raise
+        if self.display is not None and self.display != self.old_display:
+            self.graph.editor[DISPLAY_KEY] = self.display
+            _bump(self.graph)
 
     def revert(self) -> None:
         for record in reversed(self.records):
             self.graph.remove_node(record.id)
+        if self.display is not None and self.display != self.old_display:
+            if self.old_display is None:
+                self.graph.editor.pop(DISPLAY_KEY, None)
+            else:
+                self.graph.editor[DISPLAY_KEY] = self.old_display
+            _bump(self.graph)
 
     @property
     def ids(self) -> list[str]:
@@ -230,7 +244,43 @@ class ChangeLinks(EngineCommand):
         ports = [(k.dst, k.dst_port) for k in self.disconnects + self.connects]
         self.orders = _multi_port_orders(graph, ports)
 
+    def precheck(self) -> None:
+        """Refuse, with the engine's reasons, before anything changes: links to remove must
+        exist; links to make must fit (ports, types, free single inputs, no cycle) once
+        the removals are done. Keeps a refused gesture from reordering the graph's links."""
+        graph = self.graph
+        remaining = list(graph.links)
+        for link in self.disconnects:
+            if link not in remaining:
+                graph.disconnect(*link)  # raises the engine's "not connected" error
+            remaining.remove(link)
+        dag = nx.DiGraph(graph.dag)
+        for link in self.disconnects:
+            if not any(k.src == link.src and k.dst == link.dst for k in remaining):
+                dag.remove_edge(link.src, link.dst)
+        for link in self.connects:
+            with contextlib.suppress(CycleError):  # judged below, after the removals
+                graph.check_connect(*link, replace=True)
+            src, dst = graph.node(link.src), graph.node(link.dst)
+            port = dst.type.input_port(link.dst_port)
+            taken = [k for k in remaining if k.dst == link.dst and k.dst_port == link.dst_port]
+            if taken and not port.multi:
+                other = graph.node(taken[0].src)
+                raise ConnectError(
+                    f"input '{dst.name}.{link.dst_port}' is already connected to "
+                    f"'{other.name}.{taken[0].src_port}'; disconnect it first")
+            if link.src == link.dst or nx.has_path(dag, link.dst, link.src):
+                path = [link.src] if link.src == link.dst else \
+                    nx.shortest_path(dag, link.dst, link.src)
+                names = [graph.node(i).name for i in path]
+                raise CycleError(
+                    f"connecting '{src.name}.{link.src_port}' to '{dst.name}.{link.dst_port}' "
+                    "would make a cycle: " + " -> ".join([*names, names[0]]), cycle=names)
+            remaining.append(link)
+            dag.add_edge(link.src, link.dst)
+
     def apply(self) -> None:
+        self.precheck()
         done: list[tuple[bool, Link]] = []
         try:
             for link in self.disconnects:

@@ -30,6 +30,7 @@ from nodegraph_morph.errors import NodegraphError
 from nodegraph_morph.graph import Graph, Link, Node
 from nodegraph_morph.gui import commands as cmd
 from nodegraph_morph.gui.commands import NodeRecord
+from nodegraph_morph.types import Mesh
 
 __all__ = ["Document"]
 
@@ -156,8 +157,15 @@ class Document(QObject):
 
     # -- edits -----------------------------------------------------------------------------
     def add_node(self, type_name: str, position: tuple[float, float] = (0.0, 0.0),
-                 name: str | None = None, **params: Any) -> str | None:
-        """Create a node of a registered type; return its id (``None`` if refused)."""
+                 name: str | None = None, *, keep_display: bool = False,
+                 **params: Any) -> str | None:
+        """Create a node of a registered type; return its id (``None`` if refused).
+
+        With ``keep_display``, the viewport keeps showing what it shows: if no display
+        flag is set, the same step puts it on the node shown now, or else on the new
+        node if it has a mesh output (creating a second end node would otherwise leave
+        no default output to show).
+        """
         try:
             node_type = registry.get(type_name)
             base = name or re.sub(r"[^A-Za-z0-9_.\-]", "_", node_type.display_name())
@@ -168,7 +176,15 @@ class Document(QObject):
             return None
         if name is not None:
             record = NodeRecord(record.id, type_name, name, record.position, record.params)
-        ok = self.execute(cmd.AddNodes(self.graph, [record], text=f"create {record.name}"))
+        display = None
+        if keep_display and cmd.display_id(self.graph) is None:
+            shown = self.display_node()
+            if shown is not None:
+                display = shown.id
+            elif any(issubclass(p.type, Mesh) for p in node_type.outputs):
+                display = record.id
+        ok = self.execute(cmd.AddNodes(self.graph, [record], text=f"create {record.name}",
+                                       display=display))
         return record.id if ok else None
 
     def add_records(self, records: list[NodeRecord], links: Iterable[Link] = (),

@@ -124,12 +124,14 @@ class MainWindow(QtWidgets.QMainWindow):
                  threaded: bool = True, autosave_interval: float = 60.0) -> None:
         super().__init__()
         self.document = document or Document()
+        if self.document.parent() is None:
+            self.document.setParent(self)
         self.settings = settings or make_settings()
         self.prompts = prompts or Prompts(self)
         self.recent = RecentFiles(self.settings)
         self.autosaver = Autosaver(self.document, settings_dir(self.settings), autosave_interval,
                                    self)
-        self.autosaver.failed.connect(lambda m: self.statusBar().showMessage(m, 8000))
+        self.autosaver.failed.connect(self.show_refusal)
         self.threaded = threaded
         self.color_mode = "none"
         self.view_mode = "shaded"
@@ -218,15 +220,14 @@ class MainWindow(QtWidgets.QMainWindow):
         self._action("save", "&Save", self.save, ks.Save)
         self._action("save_as", "Save &As...", lambda: self.save_as(), ks.SaveAs)
         self._action("quit", "&Quit", self.close, ks.Quit)
-        undo = self._action("undo", "&Undo", self.document.undo, ks.Undo)
-        redo = self._action("redo", "&Redo", self.document.redo,
-                            ["Ctrl+Shift+Z", ks.Redo, "Ctrl+Y"])
-        self.document.undo_stack.canUndoChanged.connect(undo.setEnabled)
-        self.document.undo_stack.canRedoChanged.connect(redo.setEnabled)
-        self.document.undo_stack.undoTextChanged.connect(lambda t: undo.setText(f"&Undo {t}"))
-        self.document.undo_stack.redoTextChanged.connect(lambda t: redo.setText(f"&Redo {t}"))
-        undo.setEnabled(False)
-        redo.setEnabled(False)
+        stack = self.document.undo_stack
+        for name, action, keys in (
+            ("undo", stack.createUndoAction(self, "&Undo"), [ks.Undo]),
+            ("redo", stack.createRedoAction(self, "&Redo"), ["Ctrl+Shift+Z", ks.Redo, "Ctrl+Y"]),
+        ):
+            action.setShortcuts([QtGui.QKeySequence(k) for k in keys])
+            self.addAction(action)
+            self.actions[name] = action
         canvas_widget = self.canvas.widget
         self._action("copy", "&Copy", self.copy_selection, ks.Copy, canvas_ctx, canvas_widget)
         self._action("cut", "Cu&t", self.cut_selection, ks.Cut, canvas_ctx, canvas_widget)
@@ -298,8 +299,8 @@ class MainWindow(QtWidgets.QMainWindow):
         doc.changed.connect(self._on_changed)
         doc.replaced.connect(self._on_replaced)
         doc.refused.connect(self.show_refusal)
-        doc.modified_changed.connect(lambda _m: self._update_title())
-        doc.path_changed.connect(lambda _p: self._update_title())
+        doc.modified_changed.connect(self._update_title)
+        doc.path_changed.connect(self._update_title)
         c = self.canvas
         c.create_requested.connect(lambda t, pos: self._create(t, pos))
         c.links_requested.connect(lambda drop, make: doc.change_links(drop, make))
@@ -344,7 +345,7 @@ class MainWindow(QtWidgets.QMainWindow):
         """Show why an edit was refused (status bar)."""
         self.statusBar().showMessage(message, 10000)
 
-    def _update_title(self) -> None:
+    def _update_title(self, *_args: Any) -> None:
         doc = self.document
         self.setWindowTitle(f"{doc.title}[*] - nodegraph-morph")
         self.setWindowModified(doc.modified)
@@ -435,13 +436,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # -- canvas actions --------------------------------------------------------------------
     def _create(self, type_name: str, pos: tuple[float, float]) -> str | None:
-        nid = self.document.add_node(type_name, pos)
+        nid = self.document.add_node(type_name, pos, keep_display=True)
         if nid is not None:
             self.canvas.select([nid])
-            graph = self.document.graph
-            if display_id(graph) is None and mesh_output(graph.node(nid)) is not None \
-                    and self.document.display_node() is None:
-                self.document.set_display(nid)
         return nid
 
     def delete_selection(self) -> None:

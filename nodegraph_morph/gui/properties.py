@@ -78,7 +78,10 @@ class PropertiesPanel(QtWidgets.QScrollArea):
         self._layout.addWidget(self.hint)
         self._layout.addStretch(1)
         self.document.changed.connect(self.refresh)
-        self.document.replaced.connect(lambda: self.show_node(None))
+        self.document.replaced.connect(self._on_replaced)
+        self.show_node(None)
+
+    def _on_replaced(self) -> None:
         self.show_node(None)
 
     # -- which node ------------------------------------------------------------------------
