@@ -172,7 +172,7 @@ class SketchDeform(NodeType):
     def _bind(self, ctx: ComputeContext, mesh: Mesh, view: View, reference: np.ndarray) -> None:
         """Region of interest, binding and a fresh output buffer."""
         if getattr(self, "topology", None) != mesh.topology_key:
-            self.edges = roi_math.mesh_edges(mesh.faces, mesh.vertex_count)
+            self.edges = roi_math.face_edges(mesh.faces)
             self.topology = mesh.topology_key
         screen = ctx.params["space"] == "screen"
         vertices = mesh.vertices
@@ -199,7 +199,7 @@ class SketchDeform(NodeType):
                 self.transport = sketch_math.transport(table.tangents)
             self.binding, self.table = binding, table
             bound_u[rows] = binding.u
-        self.rest = vertices
+        self.rest_rows = vertices[rows]
         self.out = vertices.copy()
         self.mesh = mesh.with_vertices(self.out, roi=mask, bound_u=bound_u)
 
@@ -275,7 +275,7 @@ class SketchDeform(NodeType):
                                                        self.transport)
             displacement = sketch_math.displacements_3d(b.index, b.weight, self.offsets, moved,
                                                         rotation)
-        self.out[rows] = self.rest[rows] + displacement
+        self.out[rows] = self.rest_rows + displacement
 
 
 def _polylines(params: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -187,7 +187,8 @@ class View:
     def to_camera(self, points: ArrayLike) -> FloatArray:
         """World points (N, 3) -> camera coordinates (N, 3): X right, Y down, Z depth."""
         p = np.asarray(points, dtype=np.float64)
-        return (p - self.eye) @ self.axes.T
+        # a C-contiguous copy of axes.T: numpy's matmul is many times slower on the view
+        return (p - self.eye) @ np.ascontiguousarray(self.axes.T)
 
     def from_camera(self, camera: ArrayLike) -> FloatArray:
         """Camera coordinates (N, 3) -> world points (N, 3)."""

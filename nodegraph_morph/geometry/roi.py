@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "between_cutting_planes",
     "end_directions",
+    "face_edges",
     "flood_fill",
     "front_depth",
     "mesh_edges",
@@ -51,6 +52,15 @@ def mesh_edges(faces: ArrayLike, vertex_count: int) -> IntArray:
     return np.column_stack([keys // vertex_count, keys % vertex_count])
 
 
+def face_edges(faces: ArrayLike) -> IntArray:
+    """The 3 F directed edges (3F, 2) of the triangles: each undirected edge once or twice.
+
+    Cheaper than :func:`mesh_edges` and as good for :func:`flood_fill`.
+    """
+    f = np.asarray(faces, dtype=np.int64)
+    return f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+
+
 def front_depth(
     pixels: ArrayLike,
     depth: ArrayLike,
@@ -76,11 +86,16 @@ def front_depth(
     out = np.full(q.shape[0], np.inf)
     if q.shape[0] == 0 or f.shape[0] == 0:
         return out
-    f = f[ok[f].all(axis=1)]
-    tri = px[f]  # (T, 3, 2)
     lo, hi = q.min(axis=0), q.max(axis=0)
-    near = (tri.max(axis=1) >= lo).all(axis=1) & (tri.min(axis=1) <= hi).all(axis=1)
-    f, tri = f[near], tri[near]
+    with np.errstate(invalid="ignore"):  # vertices that do not project have NaN pixels
+        outside = [px[:, 0] < lo[0], px[:, 0] > hi[0], px[:, 1] < lo[1], px[:, 1] > hi[1]]
+    # a triangle may cover a query if all its vertices project and no side of the
+    # queries' bounding box has all three of them beyond it
+    near = ok[f[:, 0]] & ok[f[:, 1]] & ok[f[:, 2]]
+    for side in outside:
+        near &= ~(side[f[:, 0]] & side[f[:, 1]] & side[f[:, 2]])
+    f = f[near]
+    tri = px[f]  # (T, 3, 2)
     e1 = tri[:, 1] - tri[:, 0]
     e2 = tri[:, 2] - tri[:, 0]
     det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
@@ -169,11 +184,15 @@ def pick_seed(
     else:
         key = dist[candidates]
     candidates = candidates[np.argsort(key, kind="stable")]
-    seen = visible(px, depth, ok, faces, candidates, perspective=perspective,
-                   tolerance=tolerance)
-    if not seen.any():
-        return None
-    return int(candidates[np.argmax(seen)])
+    start, batch = 0, 16
+    while start < candidates.size:  # nearest first, in growing batches: usually one batch
+        chunk = candidates[start:start + batch]
+        seen = visible(px, depth, ok, faces, chunk, perspective=perspective,
+                       tolerance=tolerance)
+        if seen.any():
+            return int(chunk[np.argmax(seen)])
+        start, batch = start + batch, batch * 4
+    return None
 
 
 def end_directions(polyline: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -214,6 +233,8 @@ def between_cutting_planes(points: ArrayLike, polyline: ArrayLike) -> BoolArray:
 
 def flood_fill(edges: ArrayLike, allowed: ArrayLike, seed: int) -> BoolArray:
     """Vertices reachable from ``seed`` over edges (E, 2) whose ends are both ``allowed`` (V,).
+
+    ``edges`` may repeat an edge or list it in both directions.
 
     Returns a (V,) mask; empty if the seed itself is not allowed.
     """

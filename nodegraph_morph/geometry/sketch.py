@@ -208,10 +208,12 @@ def interpolate(values: ArrayLike, index: IntArray, weight: FloatArray) -> Float
     two rows are equal.
     """
     v = np.asarray(values)
-    lo = v[index]
-    step = v[index + 1] - lo
-    w = weight.reshape(weight.shape + (1,) * (v.ndim - 1))
-    return lo + w * step
+    lo = np.take(v, index, axis=0)  # np.take: several times faster than v[index] on rows
+    step = np.take(v, index + 1, axis=0)
+    step -= lo
+    step *= weight.reshape(weight.shape + (1,) * (v.ndim - 1))
+    step += lo
+    return step
 
 
 def smootherstep(x: ArrayLike) -> FloatArray:
@@ -365,11 +367,22 @@ def _scale_rotation(q: FloatArray, weights: FloatArray) -> FloatArray:
 
 
 def apply_rotation_3d(offsets: FloatArray, quaternions: FloatArray) -> FloatArray:
-    """``(R - I) offsets`` for offsets (R, 3) and quaternions (R, 4) (normalised here)."""
-    q = quaternions / np.linalg.norm(quaternions, axis=1, keepdims=True)
-    w, v = q[:, :1], q[:, 1:]
-    t = np.cross(v, offsets)
-    return 2.0 * (w * t + np.cross(v, t))
+    """``(R - I) offsets`` for offsets (R, 3) and quaternions (R, 4) (normalised here).
+
+    ``2 (w t + v x t)`` with ``t = v x offset``, written out per component.
+    """
+    scale = 1.0 / np.sqrt(np.einsum("ij,ij->i", quaternions, quaternions))
+    w, x, y, z = (quaternions[:, k] * scale for k in range(4))
+    ox, oy, oz = offsets[:, 0], offsets[:, 1], offsets[:, 2]
+    tx = y * oz - z * oy
+    ty = z * ox - x * oz
+    tz = x * oy - y * ox
+    out = np.empty_like(offsets)
+    out[:, 0] = w * tx + (y * tz - z * ty)
+    out[:, 1] = w * ty + (z * tx - x * tz)
+    out[:, 2] = w * tz + (x * ty - y * tx)
+    out *= 2.0
+    return out
 
 
 def _check_same_table(reference: CurveTable, deformed: CurveTable, dim: int) -> None:
