@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -20,7 +21,7 @@ def grid(n: int, size: float) -> Mesh:
     q = (np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None, :]).ravel()
     f = np.concatenate([np.column_stack([q, q + 1, q + n]),
                         np.column_stack([q + 1, q + n + 1, q + n])])
-    return Mesh(v - size / 2, f)
+    return Mesh(v - [size / 2, 0.0, size / 2], f)
 
 
 class Grid(NodeType):
@@ -112,6 +113,21 @@ class Displace(NodeType):
         return {"mesh": mesh.with_vertices(mesh.vertices + [0.0, by, 0.0])}
 
 
+class Slow(NodeType):
+    """Passes the mesh on after sleeping (a stand-in for an expensive node)."""
+
+    type_name = "guitest.Slow"
+    uses_frame = True
+    inputs = (Input("mesh", Mesh),)
+    outputs = (Output("mesh", Mesh),)
+    params = (Param("ms", "float", 50.0, "time to sleep", minimum=0.0, maximum=5000.0),)
+
+    def compute(self, ctx: ComputeContext) -> dict[str, Any]:
+        time.sleep(ctx.params["ms"] / 1000.0)
+        mesh = ctx.input("mesh")
+        return {"mesh": mesh.with_vertices(mesh.vertices + [0.0, ctx.frame, 0.0])}
+
+
 class Fail(NodeType):
     """Fails on purpose while `fail` is on."""
 
@@ -174,7 +190,7 @@ class Settings(NodeType):
         return {"value": float(ctx.params["ratio"]) + math.fsum(ctx.params["weights"])}
 
 
-ALL = (Grid, Wave, Scale, Average, Number, Displace, Fail, Feedback, Settings)
+ALL = (Grid, Wave, Scale, Average, Number, Displace, Slow, Fail, Feedback, Settings)
 
 
 def register_all() -> None:

@@ -1,0 +1,83 @@
+"""Feedback colours and their legends."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nodegraph_morph.gui.colors import (
+    HIGHLIGHT,
+    MISSING,
+    category_colors,
+    feedback_colors,
+    feedback_modes,
+    heat_ramp,
+    port_color,
+)
+
+
+def _attrs(n=10):
+    t = np.linspace(0, 1, n)
+    return {
+        "covered": t > 0.5,
+        "group_id_0": np.where(t < 0.3, -1, (t * 3).astype(int)),
+        "group_id_1": np.zeros(n, int),
+        "timing_start": 1 + 10 * t,
+        "timing_end": 11 + 10 * t,
+        "roi": t > 0.7,
+        "bound_u": t,
+        "color": np.column_stack([t, t, t]),
+    }
+
+
+def test_modes_follow_the_attributes_present():
+    assert feedback_modes({}) == ["none"]
+    assert feedback_modes(_attrs()) == [
+        "none", "covered", "group_id_0", "group_id_1", "timing_start", "timing_end",
+        "timing_progress", "roi", "bound_u", "color"]
+
+
+def test_uncovered_vertices_stand_out_and_the_legend_counts_them():
+    colors, legend = feedback_colors("covered", _attrs(), 10)
+    assert colors.shape == (10, 4) and colors.dtype == np.float32
+    np.testing.assert_allclose(colors[:5, :3], [HIGHLIGHT] * 5, atol=1e-6)
+    assert legend.entries[1][0] == "no curve (5)"
+
+
+def test_groups_get_distinct_colours_and_none_is_magenta():
+    colors, legend = feedback_colors("group_id_0", _attrs(), 10)
+    np.testing.assert_allclose(colors[0, :3], MISSING, atol=1e-6)
+    ids = _attrs()["group_id_0"]
+    distinct = {tuple(np.round(c, 5)) for c in colors[ids >= 0, :3]}
+    assert len(distinct) == len(set(ids[ids >= 0]))
+    assert legend.entries[0][0] == "no group"
+    assert len({tuple(c) for c in category_colors(np.arange(20))}) == 20
+
+
+def test_timing_heatmaps_use_the_frame_range():
+    colors, legend = feedback_colors("timing_start", _attrs(), 10, frame_range=(1.0, 11.0))
+    np.testing.assert_allclose(colors[0, :3], heat_ramp(np.array([0.0]))[0], atol=1e-6)
+    np.testing.assert_allclose(colors[-1, :3], heat_ramp(np.array([1.0]))[0], atol=1e-6)
+    assert legend.ramp == ("frame 1", "frame 11")
+    progress, _ = feedback_colors("timing_progress", _attrs(), 10, frame=11.0)
+    np.testing.assert_allclose(progress[0, :3], heat_ramp(np.array([1.0]))[0], atol=1e-6)
+    np.testing.assert_allclose(progress[-1, :3], heat_ramp(np.array([0.0]))[0], atol=1e-6)
+
+
+def test_roi_bound_u_and_colour_attributes():
+    roi, _ = feedback_colors("roi", _attrs(), 10)
+    assert len({tuple(c) for c in roi}) == 2
+    bound, legend = feedback_colors("bound_u", _attrs(), 10)
+    assert (bound[:7] == bound[0]).all() and legend.ramp == ("u = 0", "u = 1")
+    color, _ = feedback_colors("color", _attrs(), 10)
+    np.testing.assert_allclose(color[:, 0], np.linspace(0, 1, 10), atol=1e-6)
+
+
+def test_missing_or_unknown_attributes_give_the_plain_surface():
+    assert feedback_colors("roi", {}, 10) == (None, None)
+    assert feedback_colors("none", _attrs(), 10) == (None, None)
+    assert feedback_colors("covered", {"covered": np.ones(3, bool)}, 10) == (None, None)
+
+
+def test_port_colours_are_stable_for_unknown_types():
+    assert port_color("Mesh") != port_color("CurveSet")
+    assert port_color("Whatever") == port_color("Whatever")
