@@ -65,6 +65,7 @@ __all__ = [
     "quaternion_multiply",
     "screen_tables",
     "smootherstep",
+    "start_twist",
     "transport",
     "world_tables",
 ]
@@ -343,17 +344,60 @@ def world_tables(reference: CurveTable, deformed: CurveTable, weights: FloatArra
     """Displacement (K + 1, 3) and rotation quaternion (K + 1, 4) tables of a 3D sketch.
 
     The rotation at sample j takes the reference's rotation-minimising frame to
-    the deformed curve's, whose first frame is the reference's first frame
-    turned by the smallest rotation between the two start tangents; it is then
-    scaled by ``weights`` (angle times weight, same axis). Pass the
-    reference's :func:`transport` if it is cached.
+    the deformed curve's; it is then scaled by ``weights`` (angle times weight,
+    same axis). Pass the reference's :func:`transport` if it is cached.
+
+    The deformed curve's first frame is the reference's first frame turned by
+    the smallest rotation between the two start tangents, after a twist about
+    the start tangent (:func:`start_twist`) taken from the best rigid fit of the
+    two curves, so that a rigidly turned polyline turns its region rigidly.
     """
     _check_same_table(reference, deformed, 3)
     a_ref = transport(reference.tangents) if reference_transport is None else reference_transport
     a_def = transport(deformed.tangents)
     start = minimal_rotation(reference.tangents[0], deformed.tangents[0])
+    half = 0.5 * start_twist(reference, deformed, start)
+    twist = np.concatenate([[np.cos(half)], np.sin(half) * reference.tangents[0]])
+    start = quaternion_multiply(start, twist)
     q = quaternion_multiply(quaternion_multiply(a_def, start), _conjugate(a_ref))
     return deformed.points - reference.points, _scale_rotation(q, weights)
+
+
+def start_twist(reference: CurveTable, deformed: CurveTable, start: FloatArray) -> float:
+    """Twist (radians) about the reference's start tangent of the deformed curve's first frame.
+
+    Rotation-minimising frames fix the frame along a curve once its first frame
+    is chosen, but the first frame of the deformed curve is free to turn about
+    its tangent. The twist chosen is the one whose start rotation (``start``,
+    the smallest rotation between the start tangents, after the twist) is
+    nearest the best rigid rotation between the two sampled curves (Kabsch).
+    A nearly straight reference does not define a twist: the result fades to 0
+    as the reference's second principal extent drops below 5% of its first.
+    Exactly 0 when the two curves have the same control points.
+    """
+    if np.array_equal(reference.control, deformed.control):
+        return 0.0
+    a = reference.points - reference.points.mean(axis=0)
+    b = deformed.points - deformed.points.mean(axis=0)
+    extent = np.linalg.svd(a, compute_uv=False)
+    confidence = float(np.clip(extent[1] / (0.05 * extent[0]), 0.0, 1.0))
+    if confidence == 0.0:
+        return 0.0
+    u, _, vt = np.linalg.svd(a.T @ b)
+    flip = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
+    fit = vt.T @ np.diag([1.0, 1.0, flip]) @ u.T  # rotation: reference -> deformed
+    n = _matrix_of(start).T @ fit  # what is left after the start rotation: ideally a twist
+    axis = reference.tangents[0]
+    skew = np.array([n[2, 1] - n[1, 2], n[0, 2] - n[2, 0], n[1, 0] - n[0, 1]])
+    return confidence * float(np.arctan2(axis @ skew, np.trace(n) - axis @ n @ axis))
+
+
+def _matrix_of(q: FloatArray) -> FloatArray:
+    """Rotation matrix (3, 3) of a unit quaternion (4,)."""
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def _scale_rotation(q: FloatArray, weights: FloatArray) -> FloatArray:

@@ -11,6 +11,7 @@ from _shapes import cylinder
 from nodegraph_morph import registry
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.errors import NodeComputeError, ParamError
+from nodegraph_morph.fileformat import load, save
 from nodegraph_morph.geometry import sketch as sketch_math
 
 REFERENCE = px(axis_line(0.0, 3.0, 7))
@@ -250,3 +251,15 @@ def test_vertices_outside_the_roi_are_bitwise_the_input(shape):
     roi = out.attributes["roi"]
     assert np.array_equal(out.vertices[~roi], shape.mesh.vertices[~roi])
     assert np.isfinite(out.vertices).all()
+
+
+def test_a_sketch_graph_saves_and_loads_to_the_same_result(shape, tmp_path):
+    deformed = px(quarter_bend(axis_line(0.0, 3.0, 7)))
+    graph, _, node = sketch_graph(shape.mesh, reference=REFERENCE, deformed=deformed,
+                                  view={**FRONT, "projection": "perspective"}, fade=0.3)
+    before = graph.evaluate(node)
+    save(graph, tmp_path / "sketch.json")
+    loaded = load(tmp_path / "sketch.json")
+    again = loaded.evaluate("bend")
+    np.testing.assert_array_equal(again.vertices, before.vertices)
+    assert loaded.node("bend").params["view"] == node.params["view"]

@@ -266,3 +266,27 @@ def test_sketch_nodes_chain_from_different_views_into_a_3d_result(shape):
     both = whole_rings(shape, roi & out.attributes["roi"])
     assert len(both) > 20
     assert np.abs(ring_radii(shape, out.vertices, both) / shape.radius - 1).max() < 0.02
+
+
+def rigid_fit_residual(before, after):
+    """Largest distance between ``after`` and the best rigid motion of ``before`` (Kabsch)."""
+    a, b = before - before.mean(0), after - after.mean(0)
+    u, _, vt = np.linalg.svd(a.T @ b)
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    rotation = vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    return float(np.linalg.norm(a @ rotation.T - b, axis=1).max())
+
+
+def test_turning_the_whole_world_polyline_turns_the_roi_rigidly(shape):
+    reference = lift(axis_line(0.0, 3.0, 7))
+    angle = np.radians(50.0)
+    turn = np.array([[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0],
+                     [-np.sin(angle), 0.0, np.cos(angle)]])
+    pivot = np.array([1.5, 0.0, 2.0])  # off the polyline: all of it moves far
+    deformed = (reference - pivot) @ turn.T + pivot
+    graph, _, node = sketch_graph(shape.mesh, space="world", reference=reference,
+                                  deformed=deformed)
+    out = graph.evaluate(node)
+    roi = out.attributes["roi"]
+    assert np.linalg.norm(out.vertices[roi] - shape.mesh.vertices[roi], axis=1).min() > 0.5
+    assert rigid_fit_residual(shape.mesh.vertices[roi], out.vertices[roi]) < 1e-9
