@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from pathlib import Path
 
 import pytest
 from _drive import state
@@ -36,7 +37,7 @@ def test_open_and_save_fill_the_recent_files_newest_first(window, settings, grap
     recent = RecentFiles(settings)
     assert recent.paths() == [str(graph_file.resolve()), str(other.resolve())]
     settings.sync()
-    assert str(graph_file.name) in open(settings.fileName()).read()
+    assert str(graph_file.name) in Path(settings.fileName()).read_text()
     window._fill_recent_menu()
     assert [a.text() for a in window.recent_menu.actions()][:2] == recent.paths()
 
@@ -49,7 +50,8 @@ def test_the_recent_list_is_capped_and_deduplicated(settings, tmp_path):
     assert [os.path.basename(p) for p in recent.paths()] == ["g3.json", "g4.json", "g2.json"]
 
 
-def test_unsaved_changes_are_asked_about_before_they_are_lost(window, prompts, graph_file, tmp_path):
+def test_unsaved_changes_are_asked_about_before_they_are_lost(window, prompts, graph_file,
+                                                               tmp_path):
     doc = window.document
     doc.add_node("guitest.Grid")
     prompts.unsaved = "cancel"
