@@ -70,14 +70,25 @@ class SketchDeform(NodeType):
     ``deformed`` re-runs only the deformation of the ROI vertices.
 
     *Deformation*: the vertex moves with its bound point, matched by arc-length
-    fraction (so the limb stretches with the curve), and turns about it by the
-    change of the curve's frame: the tangent angle about the view axis in screen
-    space (each vertex keeps its depth), rotation-minimising frames in world
-    space. The rotation fades in over ``fade`` of the length from an end whose
-    control point stays in place, so the deformation vanishes at such an end.
+    fraction (so the limb stretches along the curve with its change of length,
+    and only along it), and turns about it by the change of the curve's frame:
+    the tangent angle about the view axis in screen space, rotation-minimising
+    frames in world space (their free twist at the start taken from the best
+    rigid fit of the two polylines). Screen space keeps each vertex's depth along
+    the view axis; in a perspective view the polylines are lifted onto the plane
+    at the ROI's mean depth, so the deformation is rigid per cross-section there.
+
+    *Blend*: the rotation fades in, over ``fade`` of the curve's length, from an
+    end whose control point stays in place (an end that moved by the fade length
+    or more does not fade; in between it fades partly). With both end points in
+    place the deformation therefore vanishes at the ROI's ends, although the end
+    tangents may turn; a translated polyline translates the ROI rigidly; and a
+    ``deformed`` equal to ``reference`` returns the input bitwise.
 
     Outputs the mesh with the attributes ``roi`` (bool) and ``bound_u`` (the
-    bound spline parameter in [0, 1], -1 outside the ROI).
+    bound spline parameter in [0, 1], -1 outside the ROI). Vertices outside the
+    ROI are the input's, bitwise. Warns (and changes nothing) for a polyline off
+    the mesh or an empty ROI; warns for an ROI that is the whole mesh.
     """
 
     type_name = "sketch.SketchDeform"
