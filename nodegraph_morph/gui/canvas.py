@@ -325,6 +325,10 @@ class Canvas(QObject):
         self._classes: dict[str, type[BaseNode]] = {}
         self._canvas_types: dict[str, str] = {}
         self._graph: Graph | None = None
+        self._synced_revision: int | None = None
+        self._sync_count = 0
+        self._view_touched = False
+        self._node_cache: dict[str, tuple[str, tuple, Any]] = {}
         self._syncing = False
         self._status: tuple[dict, dict, str | None] = ({}, {}, None)
         self.connect_checker: Callable[[Link], str | None] | None = None
@@ -407,14 +411,20 @@ class Canvas(QObject):
             return None
         return Link(src, out.name, dst, inp.name)
 
+    def _after_request(self, emit: Callable[[], None]) -> None:
+        """Emit a request; if nothing synced the canvas meanwhile, sync it (snap back)."""
+        self._view_touched = True
+        before = self._sync_count
+        emit()
+        if self._sync_count == before:
+            self.resync()
+
     def _request_links(self, disconnected: list, connected: list) -> None:
         drop = [k for k in (self._link_of(a, b) for a, b in disconnected) if k is not None]
         make = [k for k in (self._link_of(a, b) for a, b in connected) if k is not None]
         if len(make) < len(connected):
             self.refused.emit("a connection goes from an output to an input")
-        if drop or make:
-            self.links_requested.emit(drop, make)
-        self.resync()
+        self._after_request(lambda: (drop or make) and self.links_requested.emit(drop, make))
 
     def _request_moves(self, views: list) -> None:
         moved = {}
@@ -423,26 +433,22 @@ class Canvas(QObject):
             if eid is not None:
                 x, y = view.xy_pos
                 moved[eid] = (float(x), float(y))
-        if moved:
-            self.move_requested.emit(moved)
-        self.resync()
+        self._after_request(lambda: moved and self.move_requested.emit(moved))
 
     def _request_rename(self, canvas_id: str, name: str) -> None:
         eid = self._engine_of.get(canvas_id)
-        if eid is not None:
-            self.rename_requested.emit(eid, name)
-        self.resync()
+        self._after_request(lambda: eid is not None and self.rename_requested.emit(eid, name))
 
     def _request_create(self, canvas_type: str, pos: tuple) -> None:
         type_name = self._canvas_types.get(canvas_type, canvas_type)
-        self.create_requested.emit(type_name, (float(pos[0]), float(pos[1])))
-        self.resync()
+        where = (float(pos[0]), float(pos[1]))
+        self._after_request(lambda: self.create_requested.emit(type_name, where))
 
     def _request_param(self, canvas_id: str, prop: str, value: Any) -> None:
         eid = self._engine_of.get(canvas_id)
-        if eid is not None and prop.startswith(PROP_PREFIX):
-            self.param_requested.emit(eid, prop[len(PROP_PREFIX):], value)
-        self.resync()
+        name = prop[len(PROP_PREFIX):]
+        self._after_request(lambda: eid is not None and prop.startswith(PROP_PREFIX)
+                            and self.param_requested.emit(eid, name, value))
 
     def hover_check(self, from_port: Any, to_port: Any) -> str | None:
         """Why the engine would refuse a pipe between two port items (``None``: it would not)."""
@@ -455,20 +461,34 @@ class Canvas(QObject):
 
     # -- sync from the engine --------------------------------------------------------------
     def resync(self) -> None:
-        """Sync again from the last graph given to :meth:`sync`."""
+        """Sync again from the last graph given to :meth:`sync` (also after a refused gesture)."""
         if self._graph is not None:
+            self._view_touched = True
             self.sync(self._graph)
 
-    def sync(self, graph: Graph) -> None:
-        """Make the canvas show exactly ``graph`` (nodes, names, positions, params, links)."""
+    def sync(self, graph: Graph, force: bool = False) -> None:
+        """Make the canvas show exactly ``graph`` (nodes, names, positions, params, links).
+
+        Cheap when nothing changed: skipped if the graph's revision is the one last shown
+        and no gesture touched the canvas since (``force`` syncs anyway, e.g. after a save
+        re-expressed path params without a new revision).
+        """
         if self._syncing:
+            return
+        if not force and graph is self._graph and graph.revision == self._synced_revision \
+                and not self._view_touched:
             return
         self._syncing = True
         try:
             with graph.lock:
+                if force or graph is not self._graph:
+                    self._node_cache.clear()
                 self._sync(graph)
+                self._synced_revision = graph.revision
+                self._view_touched = False
         finally:
             self._syncing = False
+            self._sync_count += 1
             self._ng._private_stack.clear()
 
     def _sync(self, graph: Graph) -> None:
@@ -503,16 +523,23 @@ class Canvas(QObject):
         self._engine_of[canvas.id] = node.id
 
     def _remove_canvas_node(self, eid: str) -> None:
+        self._node_cache.pop(eid, None)
         canvas = self._by_engine.pop(eid)
         self._engine_of.pop(canvas.id, None)
         self._ng.remove_node(canvas, push_undo=False)
 
     def _update_canvas_node(self, canvas: BaseNode, node: Any) -> None:
+        pos = [float(node.position[0]), float(node.position[1])]
+        key = (node.name, tuple(pos), node.params)
+        cached = self._node_cache.get(node.id)
+        if cached is not None and cached[0] == key[0] and cached[1] == key[1] \
+                and cached[2] is key[2] and not self._view_touched:
+            return
+        self._node_cache[node.id] = key
         if canvas.model.name != node.name or canvas.view.name != node.name:
             canvas.NODE_NAME = node.name
             canvas.model.name = node.name
             canvas.view.name = node.name
-        pos = [float(node.position[0]), float(node.position[1])]
         if list(canvas.view.xy_pos) != pos or list(canvas.model.pos) != pos:
             canvas.model.pos = pos
             canvas.view.xy_pos = pos

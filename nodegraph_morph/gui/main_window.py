@@ -674,6 +674,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return False
         self.autosaver.discard(also=previous)
         self.document.mark_saved(path)
+        self.canvas.sync(self.document.graph, force=True)  # path params were re-expressed
         self.recent.add(path)
         self.statusBar().showMessage(f"saved {path}", 5000)
         return True
