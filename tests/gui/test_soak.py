@@ -127,7 +127,8 @@ class Soak:
             return
         view = self.canvas.canvas_node(node.id).view
         previous = list(view.xy_pos)
-        view.xy_pos = [previous[0] + self.rng.uniform(-50, 50), previous[1] + self.rng.uniform(-50, 50)]
+        view.xy_pos = [previous[0] + self.rng.uniform(-50, 50),
+                       previous[1] + self.rng.uniform(-50, 50)]
         self.canvas.viewer.moved_nodes.emit({view: previous})
 
     def copy_paste(self):
@@ -151,8 +152,9 @@ class Soak:
     def step(self):
         crowded = len(self.graph) >= MAX_NODES
         weights = {
-            "create": 0 if crowded else 12, "connect": 16, "disconnect": 6, "delete": 8 if crowded else 4,
-            "param": 14, "rename": 4, "move": 6, "copy_paste": 2, "display": 3, "undo": 12, "redo": 8,
+            "create": 0 if crowded else 12, "connect": 16, "disconnect": 6,
+            "delete": 8 if crowded else 4, "param": 14, "rename": 4, "move": 6,
+            "copy_paste": 2, "display": 3, "undo": 12, "redo": 8,
         }
         name = self.rng.choices(list(weights), weights=list(weights.values()))[0]
         self.counts[name] = self.counts.get(name, 0) + 1
