@@ -23,8 +23,11 @@ after it.
 Arc-length tables ``(M, S)`` hold the cumulative length at ``S = q * segments + 1``
 uniform parameters ``u_k = k / (S - 1)``, normalised by the total length (the
 last entry is exactly 1; a curve of zero length gets ``k / (S - 1)``). Lengths
-are those of the chord polygon through the samples, so "constant speed" holds
-to the table's resolution (``q`` samples per segment).
+come from 2-point Gauss-Legendre quadrature of the speed on every table
+interval; between table entries the inverse ``u(sigma)`` is a monotone cubic
+Hermite with Fritsch-Carlson (harmonic mean) slopes, so a vertex never moves
+backwards. With 4 samples per segment the length fraction reached is within
+3e-4 of the asked one (median over random curves; 6e-3 at the 99th percentile).
 
 With numba (see :mod:`nodegraph_morph.geometry._backend`) both run as compiled
 kernels; the numpy twins compute the same values (to rounding).
@@ -83,24 +86,39 @@ def _write_point(coefficients, m, u, out, v):  # pragma: no cover - compiled
         out[v, k] = p0 + value if base == 0 else p1 + value
 
 
+_GAUSS = 0.5 / np.sqrt(3.0)  # 2-point Gauss-Legendre nodes at 0.5 -+ this, on [0, 1]
+
+
+@jit
+def _speed(coefficients, m, u):  # pragma: no cover - compiled
+    """|d curve / du| of curve m at u."""
+    n_segments = coefficients.shape[0]
+    i, s = locate(u, n_segments)
+    _, w_chord, w0, w1 = basis(s, 1)
+    total = 0.0
+    for k in range(3):
+        p0 = coefficients[i, m, 0, k]
+        p1 = coefficients[i, m, 2, k]
+        d = ((w_chord * (p1 - p0) + w0 * coefficients[i, m, 1, k])
+             + w1 * coefficients[i, m, 3, k]) * n_segments
+        total += d * d
+    return np.sqrt(total)
+
+
 @jit
 def _tables_kernel(coefficients, rows, out):  # pragma: no cover - compiled
     size = out.shape[1]
     last = size - 1
-    point = np.empty((2, 3))
+    step = 1.0 / last
     cum = np.empty(size)
     for r in range(rows.shape[0]):
         m = rows[r]
-        _write_point(coefficients, m, 0.0, point, 0)
         cum[0] = 0.0
         total = 0.0
         for j in range(1, size):
-            now = j % 2
-            _write_point(coefficients, m, j / last, point, now)
-            dx = point[now, 0] - point[1 - now, 0]
-            dy = point[now, 1] - point[1 - now, 1]
-            dz = point[now, 2] - point[1 - now, 2]
-            total += np.sqrt(dx * dx + dy * dy + dz * dz)
+            mid = (j - 0.5) * step
+            total += 0.5 * step * (_speed(coefficients, m, mid - _GAUSS * step)
+                                   + _speed(coefficients, m, mid + _GAUSS * step))
             cum[j] = total
         out[m, 0] = 0.0
         if total > 0.0:
@@ -149,6 +167,18 @@ def _ease(x, code, power, breaks, coeffs):  # pragma: no cover - compiled
 
 
 @jit
+def _slope(table, m, j, h):  # pragma: no cover - compiled
+    """du/dsigma at table node j: harmonic mean of the neighbouring secants."""
+    last = table.shape[1] - 1
+    lo = np.float64(table[m, max(j - 1, 0)])
+    hi = np.float64(table[m, min(j + 1, last)])
+    width = hi - lo
+    if j == 0 or j == last:
+        return h / width if width > 0.0 else 0.0
+    return 2.0 * h / width if width > 0.0 else 0.0
+
+
+@jit
 def _inverse(table, m, sigma):  # pragma: no cover - compiled
     size = table.shape[1]
     if sigma <= 0.0:
@@ -165,8 +195,16 @@ def _inverse(table, m, sigma):  # pragma: no cover - compiled
             hi = mid
     a = np.float64(table[m, lo])
     b = np.float64(table[m, lo + 1])
-    frac = (sigma - a) / (b - a) if b > a else 0.0
-    return (lo + frac) / (size - 1)
+    h = 1.0 / (size - 1)
+    if not b > a:
+        return lo * h
+    gap = b - a
+    x = (sigma - a) / gap
+    d0 = _slope(table, m, lo, h)
+    d1 = _slope(table, m, lo + 1, h)
+    y = 1.0 - x
+    # monotone cubic Hermite u(sigma) on [a, b] (Fritsch-Carlson slopes)
+    return lo * h + h * (x * x * (3.0 - 2.0 * x)) + gap * (x * y * y * d0 - x * x * y * d1)
 
 
 @jit
@@ -208,17 +246,35 @@ def _points_numpy(coefficients: FloatArray, m: IndexArray, u: FloatArray) -> Flo
     return np.where(lower[..., None], p0 + value, p1 + value)
 
 
+def _speeds_numpy(coefficients: FloatArray, m: IndexArray, u: FloatArray) -> FloatArray:
+    """|d curve / du| (...) of curves m (...) at u (...)."""
+    n_segments = coefficients.shape[0]
+    x = u * n_segments
+    i = np.where(x >= n_segments - 1, n_segments - 1, np.where(x > 0.0, np.floor(x), 0.0))
+    i = i.astype(np.intp)
+    s = x - i
+    t = 1.0 - s
+    seg = coefficients[i, m]
+    w_chord, w0, w1 = 6.0 * s * t, t * (1.0 - 3.0 * s), s * (3.0 * s - 2.0)
+    d = ((w_chord[..., None] * (seg[..., 2, :] - seg[..., 0, :])
+          + w0[..., None] * seg[..., 1, :]) + w1[..., None] * seg[..., 3, :]) * n_segments
+    return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+
+
 def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -> None:
     size = out.shape[1]
     last = size - 1
-    u = np.arange(size) / last
+    step = 1.0 / last
+    mids = (np.arange(1, size) - 0.5) * step
     inner = np.arange(1, last) / last
-    for lo in range(0, rows.size, max(1, NUMPY_CHUNK // size)):
-        m = rows[lo:lo + max(1, NUMPY_CHUNK // size)]
-        p = _points_numpy(coefficients, m[:, None], np.broadcast_to(u, (m.size, size)))
-        d = np.diff(p, axis=1)
-        steps = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
-        cum = np.cumsum(steps, axis=1)
+    chunk = max(1, NUMPY_CHUNK // size)
+    for lo in range(0, rows.size, chunk):
+        m = rows[lo:lo + chunk]
+        mm = np.broadcast_to(m[:, None], (m.size, last))
+        grid = np.broadcast_to(mids, (m.size, last))
+        lengths = 0.5 * step * (_speeds_numpy(coefficients, mm, grid - _GAUSS * step)
+                                + _speeds_numpy(coefficients, mm, grid + _GAUSS * step))
+        cum = np.cumsum(lengths, axis=1)
         total = cum[:, -1:]
         table = np.empty((m.size, size), dtype=out.dtype)
         table[:, 0] = 0.0
@@ -228,15 +284,30 @@ def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -
         out[m] = table
 
 
+def _slopes_numpy(rows: FloatArray, j: IndexArray, h: float) -> FloatArray:
+    last = rows.shape[1] - 1
+    lo = np.take_along_axis(rows, np.maximum(j - 1, 0)[:, None], 1)[:, 0]
+    hi = np.take_along_axis(rows, np.minimum(j + 1, last)[:, None], 1)[:, 0]
+    width = hi - lo
+    scale = np.where((j == 0) | (j == last), h, 2.0 * h)
+    return np.where(width > 0.0, scale / np.where(width > 0.0, width, 1.0), 0.0)
+
+
 def _inverse_numpy(table: FloatArray, m: IndexArray, sigma: FloatArray) -> FloatArray:
     size = table.shape[1]
     rows = table[m].astype(np.float64)
     k = np.clip((rows <= sigma[:, None]).sum(axis=1) - 1, 0, size - 2)
     a = np.take_along_axis(rows, k[:, None], 1)[:, 0]
     b = np.take_along_axis(rows, (k + 1)[:, None], 1)[:, 0]
+    h = 1.0 / (size - 1)
     gap = b - a
-    frac = np.where(gap > 0.0, (sigma - a) / np.where(gap > 0.0, gap, 1.0), 0.0)
-    u = (k + frac) / (size - 1)
+    flat = ~(gap > 0.0)
+    x = (sigma - a) / np.where(flat, 1.0, gap)
+    d0 = _slopes_numpy(rows, k, h)
+    d1 = _slopes_numpy(rows, k + 1, h)
+    y = 1.0 - x
+    u = k * h + h * (x * x * (3.0 - 2.0 * x)) + gap * (x * y * y * d0 - x * x * y * d1)
+    u = np.where(flat, k * h, u)
     return np.where(sigma <= 0.0, 0.0, np.where(sigma >= 1.0, 1.0, u))
 
 

@@ -26,7 +26,32 @@ from numpy.typing import ArrayLike, NDArray
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.int64]
 
-__all__ = ["WindowIndex", "effective_end", "normalised_time"]
+__all__ = ["WindowIndex", "effective_end", "normalised_time", "union_rows"]
+
+DENSE_FRACTION = 1 / 16
+"""Above this fraction of the element count a union is taken with a mask, not a sort."""
+
+
+def union_rows(parts: list[IndexArray], size: int) -> IndexArray:
+    """Sorted unique union of index arrays into ``range(size)``.
+
+    Sorts when the parts are small; uses an O(size) mask when they are large,
+    which is faster than sorting a large concatenation.
+    """
+    parts = [p for p in parts if p.size]
+    if not parts:
+        return np.zeros(0, dtype=np.int64)
+    if len(parts) == 1:
+        only = parts[0]
+        if only.size < 2 or bool(np.all(only[1:] > only[:-1])):
+            return only.astype(np.int64, copy=False)
+    total = sum(p.size for p in parts)
+    if total < DENSE_FRACTION * size:
+        return np.unique(np.concatenate(parts)).astype(np.int64, copy=False)
+    mask = np.zeros(size, dtype=bool)
+    for p in parts:
+        mask[p] = True
+    return np.flatnonzero(mask).astype(np.int64, copy=False)
 
 
 def effective_end(start: FloatArray, end: FloatArray) -> FloatArray:
@@ -94,8 +119,11 @@ class WindowIndex:
             a = np.searchsorted(ends, lo, side="left")
             b = np.searchsorted(ends, hi, side="right")
             entering = by_end[a:b]
-        changed = np.union1d(self.open, entering)
-        self.open = self._open_among(changed, frame)
+        changed = union_rows([self.open, entering], self.size)
+        if changed.size == self.size:  # everything: no gather needed
+            self.open = np.flatnonzero((self.start < frame) & (self.end > frame))
+        else:
+            self.open = self._open_among(changed, frame)
         self.frame = frame
         return changed
 
@@ -107,5 +135,8 @@ class WindowIndex:
         self.start[idx] = start
         self.end[idx] = effective_end(self.start[idx], np.asarray(end, dtype=np.float64))
         self._sorted = None
+        if idx.size == self.size:
+            self.open = self._open_among(idx, self.frame)
+            return
         keep = self.open[~np.isin(self.open, idx, assume_unique=True)]
-        self.open = np.union1d(keep, self._open_among(idx, self.frame))
+        self.open = union_rows([keep, self._open_among(idx, self.frame)], self.size)

@@ -42,7 +42,7 @@ from nodegraph_morph.changes import Changes
 from nodegraph_morph.geometry import splines
 from nodegraph_morph.geometry.easing import Easing
 from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack
-from nodegraph_morph.geometry.timewindow import WindowIndex
+from nodegraph_morph.geometry.timewindow import WindowIndex, union_rows
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
 from nodegraph_morph.registry import register
@@ -90,7 +90,7 @@ class CurveMorph(NodeType):
     params = (
         Param("speed", "enum", "constant", "parameter: u = eased time; constant: equal arc "
               "length per unit of eased time", choices=("parameter", "constant")),
-        Param("arc_samples", "int", 8, "constant speed: arc-length table samples per curve "
+        Param("arc_samples", "int", 4, "constant speed: arc-length table samples per curve "
               "segment", minimum=1, maximum=64),
     )
 
@@ -176,6 +176,7 @@ class CurveMorph(NodeType):
         else:
             self.live = None
             self.live_rows = np.arange(g, dtype=np.int64)
+        self.covered_ids = np.flatnonzero(covered)
         self._gather_windows(timing, ctx)
         self.out = np.array(source.vertices, dtype=np.float64, copy=True)
         self.attrs = self._feedback(sets, covered)
@@ -263,10 +264,7 @@ class CurveMorph(NodeType):
                     curve_rows.append(local + blk.lo)
         timing_rows, timing_verts = self._update_windows(timing, ctx)
         frame_rows = self.index.step(ctx.frame)
-        parts = [*curve_rows, timing_rows, frame_rows]
-        rows = np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
-        if timing_rows.size == self.vids.size and self.vids.size:
-            rows = np.arange(self.vids.size, dtype=np.int64)
+        rows = union_rows([*curve_rows, timing_rows, frame_rows], self.vids.size)
         if self.live is not None:
             rows = rows[self.live[rows]]
         if everything:  # the source may have moved where no curve is
@@ -277,7 +275,11 @@ class CurveMorph(NodeType):
         if everything:
             ctx.set_changes("mesh", Changes.all())
         else:
-            ctx.set_changes("mesh", Changes.rows(np.union1d(self.vids[rows], timing_verts)))
+            if rows.size == self.live_rows.size and not timing_verts.size:
+                moved = self.covered_ids  # every live curve: every covered vertex
+            else:
+                moved = union_rows([self.vids[rows], timing_verts], self.owner.size)
+            ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True))
         ctx.report_rows(int(rows.size))
 
     def _update_windows(self, timing: Timing | None, ctx: ComputeContext

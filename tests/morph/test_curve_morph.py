@@ -97,20 +97,31 @@ def test_a_vertex_moved_by_two_curves_follows_the_later_one_with_a_warning():
     assert np.all(np.isfinite(alone.points))
 
 
-def test_constant_speed_moves_evenly_along_an_uneven_curve():
+def _length_fractions(points: np.ndarray, positions: np.ndarray, kind: str, alpha: float
+                      ) -> np.ndarray:
+    """Arc-length fraction of each position along the curve (densely sampled)."""
+    from nodegraph_morph.geometry import splines
+
+    dense = splines.evaluate(points, np.linspace(0.0, 1.0, 20001), kind, alpha=alpha)
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    nearest = np.argmin(np.linalg.norm(dense[None] - positions[:, None], axis=2), axis=1)
+    return cum[nearest] / cum[-1]
+
+
+def test_constant_speed_covers_equal_lengths_in_equal_times_on_an_uneven_curve():
     g, n = morph_graph(frames=(0.0, 10.0))
-    # Control points bunched towards the start of a straight chord: uneven in u.
+    # Control points bunched towards the start and bowed out: uneven speed in u.
     g.set_params(n["base"], vertices="indices", indices=[100], intermediate=2,
-                 profile=[[-0.25, 0, 0], [-0.25, 0, 0]])
-    path = []
-    for f in range(11):
-        path.append(g.evaluate(n["morph"], frame=float(f)).vertices[100].copy())
-    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    assert steps.max() / steps.min() < 1.02
+                 profile=[[-0.2, 0.15, 0.0], [-0.25, 0.1, 0.0]])
+    points = g.evaluate(n["base"]).blocks[0].points[0].copy()
+    frames = np.arange(11.0)
+    path = np.array([g.evaluate(n["morph"], frame=f).vertices[100] for f in frames])
+    reached = _length_fractions(points, path, "catmull-rom", 0.5)
+    assert np.max(np.abs(reached - frames / 10)) < 3e-3
     g.set_param(n["morph"], "speed", "parameter")
-    path = [g.evaluate(n["morph"], frame=float(f)).vertices[100].copy() for f in range(11)]
-    steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    assert steps.max() / steps.min() > 1.5
+    path = np.array([g.evaluate(n["morph"], frame=f).vertices[100] for f in frames])
+    reached = _length_fractions(points, path, "catmull-rom", 0.5)
+    assert np.max(np.abs(reached - frames / 10)) > 0.03
 
 
 # -- the incremental claims ----------------------------------------------------------------

@@ -1,0 +1,175 @@
+"""Curve-controlled morph benchmarks (issue 4), on a synthetic grid built here.
+
+    /work/venv/bin/python -m bench morph            # 1M vertices (about a minute)
+    /work/venv/bin/python -m bench morph --quick    # 100k vertices
+
+The grid (source) is bent about a hinge line (target); every vertex gets a K = 2
+centripetal Catmull-Rom curve with an arc profile, evaluated at constant speed
+with per-vertex timing from a gradient TimingMap. The curves are grouped
+100 leaf groups -> 10 mid groups -> 1 root (direct mode), each leaf over its own
+BaseCurves of 1% of the vertices. Figures, each with its ratio to a baseline
+measured in the same run:
+
+1. full morph frame: a frame change that moves every vertex (all windows open),
+   whole-graph evaluate, vs a numpy per-vertex-timed lerp (target <= 2);
+   also the CurveMorph full compute from a CurveSet (preparing every curve and
+   its arc-length table), vs the same lerp, for information;
+2. a group edit touching 1% of the vertices, vs the full morph frame
+   (target <= 0.05);
+3. a frame step where 1% of the vertices are inside their window, vs the full
+   morph frame (target <= 0.05);
+4. creating base curves for 100k vertices (target < 500 ms), vs a numpy lerp of
+   the same vertices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import nodegraph_morph as ngm
+from bench._util import best_ms, report, section
+from nodegraph_morph.changes import Changes
+from nodegraph_morph.node import ComputeContext, NodeType, Output
+from nodegraph_morph.params import Param
+from nodegraph_morph.registry import register
+from nodegraph_morph.types import Mesh
+
+LEAVES = 100
+MIDS = 10
+
+
+@register
+class _GridMesh(NodeType):
+    """Synthetic grid mesh (benchmarks only): flat, or bent about the x axis by ``bend``."""
+
+    type_name = "bench.GridMesh"
+    outputs = (Output("mesh", Mesh),)
+    params = (Param("nx", "int", 10), Param("ny", "int", 10), Param("bend", "float", 0.0))
+
+    def compute(self, ctx: ComputeContext) -> dict:
+        p = ctx.params
+        v, f = grid(p["nx"], p["ny"])
+        if p["bend"]:
+            c, s = np.cos(p["bend"]), np.sin(p["bend"])
+            y, z = v[:, 1].copy(), v[:, 2].copy()
+            v[:, 1], v[:, 2] = c * y - s * z, s * y + c * z
+        ctx.set_changes("mesh", Changes.all())
+        return {"mesh": Mesh(v, f)}
+
+
+def grid(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """(nx * ny, 3) vertices of a unit grid in the xz plane and its (F, 3) triangles."""
+    x, z = np.meshgrid(np.linspace(0.0, 1.0, nx), np.linspace(0.0, 1.0, ny))
+    v = np.stack([x.ravel(), np.zeros(x.size), z.ravel()], axis=1)
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:]
+    faces = np.concatenate([np.stack([a, c, b], 1), np.stack([b, c, d.ravel()], 1)])
+    return v, faces
+
+
+def build(nx: int, ny: int, spread: float, duration: float) -> ngm.Graph:
+    g = ngm.Graph(settings={"frame_start": 0, "frame_end": 200})
+    src = g.add_node("bench.GridMesh", name="src", nx=nx, ny=ny)
+    dst = g.add_node("bench.GridMesh", name="dst", nx=nx, ny=ny, bend=1.0)
+    n = nx * ny
+    root = g.add_node("morph.Group", name="root")
+    mids = [g.add_node("morph.Group", name=f"mid{i}") for i in range(MIDS)]
+    for m in mids:
+        g.connect(m, "curves", root, "members")
+    bounds = np.linspace(0, n, LEAVES + 1).astype(np.int64)
+    for i in range(LEAVES):
+        base = g.add_node("morph.BaseCurves", name=f"base{i}", vertices="indices",
+                          indices=np.arange(bounds[i], bounds[i + 1]), up=(1.0, 0.0, 0.0),
+                          profile=[[0.0, -0.06, 0.0], [0.0, -0.06, 0.0]])
+        g.connect(src, "mesh", base, "source")
+        g.connect(dst, "mesh", base, "target")
+        leaf = g.add_node("morph.Group", name=f"leaf{i}")
+        g.connect(base, "curves", leaf, "members")
+        g.connect(leaf, "curves", mids[i * MIDS // LEAVES], "members")
+    timing = g.add_node("morph.TimingMap", name="timing", source="gradient", axis=(0, 0, 1),
+                        start_frame=10.0, spread=spread, duration=duration)
+    g.connect(src, "mesh", timing, "mesh")
+    morph = g.add_node("morph.CurveMorph", name="morph", speed="constant")
+    g.connect(root, "curves", morph, "curves")
+    g.connect(timing, "timing", morph, "timing")
+    return g
+
+
+def lerp_baseline(n: int) -> float:
+    rng = np.random.default_rng(0)
+    src, dst = rng.random((n, 3)), rng.random((n, 3))
+    start = np.linspace(10, 110, n)
+    end = start + 5.0
+
+    def lerp() -> np.ndarray:
+        w = np.clip((60.0 - start) / (end - start), 0.0, 1.0)
+        return src + w[:, None] * (dst - src)
+
+    return best_ms(lerp, repeat=5)
+
+
+def run(quick: bool) -> None:
+    nx, ny = (400, 250) if quick else (1000, 1000)
+    n = nx * ny
+    section(f"morph: {n} vertices, K = 2 centripetal Catmull-Rom, constant speed, "
+            f"{LEAVES} leaf / {MIDS} mid / 1 root groups")
+    lerp_ms = lerp_baseline(n)
+    report("numpy per-vertex-timed lerp (baseline)", lerp_ms)
+
+    # 1. every window open: each frame step moves every vertex.
+    g = build(nx, ny, spread=0.0, duration=180.0)
+    g.evaluate("morph", frame=50.0)
+    frames = iter(np.linspace(51.0, 150.0, 100))
+    full_ms = best_ms(lambda: g.evaluate("morph", frame=next(frames), copy=False), repeat=5)
+    rows = g.last_stats.rows("morph")
+    report(f"full morph frame ({rows} vertices recomputed)", full_ms, lerp_ms, "lerp", "<= 2")
+
+    def rebuild() -> None:
+        g.evaluator.reset(g.node("morph").id)
+        g.evaluate("morph", frame=100.0, copy=False)
+
+    scratch_ms = best_ms(rebuild, repeat=2, warmup=0)
+    report("CurveMorph from scratch (prepare curves, arc tables, evaluate)", scratch_ms,
+           lerp_ms, "lerp")
+
+    # 2. a group edit touching 1% of the vertices.
+    offsets = iter(np.linspace(0.01, 0.2, 40))
+
+    def edit() -> None:
+        o = next(offsets)
+        g.set_param("leaf37", "edit", [[0.0, o, 0.0], [0.0, o, 0.0]])
+        g.evaluate("morph", frame=100.0, copy=False)
+
+    edit_ms = best_ms(edit, repeat=7)
+    rows = g.last_stats.rows("morph")
+    report(f"group edit ({rows} vertices recomputed)", edit_ms, full_ms, "full frame",
+           "<= 0.05")
+    del g
+
+    # 3. 1% of the vertices inside their window: gradient over 100 frames, 1-frame windows.
+    g = build(nx, ny, spread=100.0, duration=1.0)
+    g.evaluate("morph", frame=40.0)
+    steps = iter(np.arange(40.05, 60.0, 0.05))
+    step_ms = best_ms(lambda: g.evaluate("morph", frame=next(steps), copy=False), repeat=7)
+    rows = g.last_stats.rows("morph")
+    report(f"frame step, ~1% in window ({rows} vertices recomputed)", step_ms, full_ms,
+           "full frame", "<= 0.05")
+    del g
+
+    # 4. base curves for 100k vertices.
+    g = ngm.Graph()
+    src = g.add_node("bench.GridMesh", name="src", nx=400, ny=250)
+    dst = g.add_node("bench.GridMesh", name="dst", nx=400, ny=250, bend=1.0)
+    base = g.add_node("morph.BaseCurves", name="base", profile=[[0, -0.06, 0], [0, -0.06, 0]])
+    g.connect(src, "mesh", base, "source")
+    g.connect(dst, "mesh", base, "target")
+    g.evaluate(base)
+
+    def curves() -> None:
+        g.evaluator.reset(base.id)
+        g.evaluate(base)
+
+    base_ms = best_ms(curves, repeat=5)
+    mesh_ms = g.last_stats.node("base").ms
+    report(f"base curves for 100k vertices (node compute {mesh_ms:.1f} ms)", base_ms,
+           lerp_baseline(100_000), "lerp 100k", "< 500 ms")
