@@ -29,8 +29,10 @@ Example::
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import tempfile
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -245,6 +247,18 @@ class _SequenceSink:
         self.writer.write(index, frame, mesh)
 
 
+@contextlib.contextmanager
+def _shared_scratch(spec: OutputSpec, wanted: bool):
+    """A hidden scratch directory beside a single-file output, which workers that share the
+    file system see at the same path (``None`` when not ``wanted``)."""
+    if not wanted:
+        yield None
+        return
+    with tempfile.TemporaryDirectory(prefix=".nodegraph-morph-bake-",
+                                     dir=spec.path.parent.resolve()) as scratch:
+        yield scratch
+
+
 def _positive_int(name: str, value: Any) -> int | None:
     if value is None:
         return None
@@ -317,8 +331,11 @@ def bake(
         retries: times a failed Dask task is resubmitted (each failure is reported
             in :attr:`BakeResult.retries`).
         shared_fs: Dask workers see the client's files at the same paths: they read
-            the inputs there and write sequence files themselves. Default (``False``):
-            input files travel with the job as bytes and the client writes every file.
+            the inputs there and write sequence files (or, for single files, their
+            points, into a hidden scratch directory beside the output) themselves.
+            Otherwise input files travel with the job as bytes and the tasks return
+            their frames, which the client writes. Default: ``True`` for
+            ``scheduler="local"``, ``False`` for a scheduler address or Client.
         color: per-vertex attribute to colour by (USD ``displayColor``, glTF
             ``COLOR_0``, PLY vertex colours): a ``color`` (V, 3) array or a feedback
             attribute (``covered``, ``group_id_0``, ``timing_start``, ...).
@@ -380,8 +397,11 @@ def bake(
         start = result.chunk.start
         if result.samples is not None:
             assert writer is not None
-            for sample in result.samples.samples():
-                writer.add(sample)
+            try:
+                for sample in result.samples.samples():
+                    writer.add(sample)
+            finally:
+                result.samples.discard()
         if result.encoded is not None:
             assert plan is not None
             seq = plan.writer()
@@ -391,30 +411,40 @@ def bake(
             for index in range(start, result.chunk.stop):
                 counter.frame(index)
 
-    def job(output: str, shipped: tuple = ()) -> BakeJob:
+    def job(output: str, shipped: tuple = (), spill_dir: str | None = None) -> BakeJob:
         return BakeJob(
             graph_text=source.json_text(), base_dir=job_base_dir(g), source=source.label,
             node=eval_id, port=eval_port, frames=tuple(frame_values), output=output,
             sequence=plan, points_dtype=writer.points_dtype.str if writer else "<f8",
             color=options.color if writer else None, what=writer.what if writer else "",
-            shipped=shipped,
+            shipped=shipped, spill_dir=spill_dir,
         )
 
     try:
         if scheduler is not None:
-            with dask_client(scheduler, workers) as (client, runner):
+            shared = (scheduler == LOCAL) if shared_fs is None else bool(shared_fs)
+            with dask_client(scheduler, workers) as (client, runner), \
+                    _shared_scratch(spec, shared and writer is not None) as spill_dir:
                 parts = workers if (workers and scheduler != LOCAL) else worker_slots(client)
                 chunks = plan_chunks(len(frame_values), parts, chunk_size)
-                sequence_output = "files" if shared_fs else "bytes"
-                output = sequence_output if spec.is_sequence else "samples"
-                shipped = () if shared_fs else ship_input_files(g)
-                run_on_dask(client, job(output, shipped), chunks, retries=int(retries),
+                if spec.is_sequence:
+                    work = job("files" if shared else "bytes", shipped=() if shared
+                               else ship_input_files(g))
+                else:
+                    work = job("samples", shipped=() if shared else ship_input_files(g),
+                               spill_dir=spill_dir)
+                if shared:
+                    runner += ", shared file system"
+                run_on_dask(client, work, chunks, retries=int(retries),
                             on_result=lambda r: deliver(r, True), on_retry=retried.append)
         elif workers is not None and workers > 1 and len(frame_values) > 1:
             chunks = plan_chunks(len(frame_values), workers, chunk_size)
             runner = f"{len(chunks)} worker processes"
-            run_in_processes(job("files" if spec.is_sequence else "samples"), chunks, len(chunks),
-                             on_frame=counter.frame, on_result=lambda r: deliver(r, False))
+            # Workers leave their points in local scratch files (TMPDIR), not in a pipe.
+            with tempfile.TemporaryDirectory(prefix="nodegraph-morph-bake-") as scratch:
+                work = job("files") if spec.is_sequence else job("samples", spill_dir=scratch)
+                run_in_processes(work, chunks, len(chunks), on_frame=counter.frame,
+                                 on_result=lambda r: deliver(r, False))
         else:
             runner = "serial"
             sink = _SequenceSink(plan) if plan is not None else _WriterSink(writer, options.color)

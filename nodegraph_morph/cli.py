@@ -296,9 +296,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="frames per worker task (default: one range per worker)")
     p.add_argument("--retries", type=_retries, default=2, metavar="N",
                    help="resubmit a failed Dask task up to N times (default: 2)")
-    p.add_argument("--shared-fs", action="store_true",
-                   help="Dask workers share this file system: read inputs and write sequence "
-                   "files in place (default: inputs travel as bytes, this process writes)")
+    p.add_argument("--shared-fs", action=argparse.BooleanOptionalAction, default=None,
+                   help="Dask workers share this file system: they read the inputs and write "
+                   "their frames in place (default: yes with --dask; with --scheduler, inputs "
+                   "travel as bytes and this process writes every file)")
     p.add_argument("--color", metavar="ATTR",
                    help="colour vertices by a mesh attribute (USD displayColor, glTF COLOR_0, "
                    "PLY colours), e.g. covered, group_id_0, timing_start")

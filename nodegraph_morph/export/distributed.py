@@ -1,11 +1,14 @@
 """Distributed baking with Dask: frame ranges as tasks on a ``dask.distributed`` cluster.
 
 The job is scattered to the workers once; each task loads the graph from the
-job's JSON and evaluates one contiguous frame range. By default the input mesh
-files travel inside the job as bytes and the tasks *return* their frames (the
-points, or the encoded sequence files), which the client writes: the workers
-need no access to the client's file system. With ``shared_fs=True`` the workers
-read the inputs at the client's paths and write sequence files themselves.
+job's JSON and evaluates one contiguous frame range. For a scheduler address or
+a Client (a farm), by default the input mesh files travel inside the job as
+bytes and the tasks *return* their frames (the points, or the encoded sequence
+files), which the client writes: the workers need no access to the client's
+file system. With ``shared_fs=True`` (the default for a LocalCluster started by
+the bake) the workers read the inputs at the client's paths and write their
+frames themselves: sequence files in place, the points of a single-file output
+into a scratch directory beside it, which the client reads back.
 
 Failed tasks are retried by the client (``retries`` times, each failure
 reported through ``on_retry``), so a flaky machine costs one range, not the bake.

@@ -89,6 +89,8 @@ class BakeJob:
         color: attribute the writer colours by (``samples``).
         what: the output format, for messages.
         shipped: input files sent as bytes.
+        spill_dir: a directory of the calling process's machine where workers leave
+            their points (``samples``) as ``.npy`` files instead of returning them.
     """
 
     graph_text: str
@@ -103,6 +105,7 @@ class BakeJob:
     color: str | None = None
     what: str = ""
     shipped: tuple[ShippedFile, ...] = field(default=(), repr=False)
+    spill_dir: str | None = None
 
 
 @dataclass(frozen=True)
@@ -248,8 +251,11 @@ def run_chunk(job: BakeJob, chunk: Chunk, *, on_frame: Callable[[int], None] | N
         graph = load_job_graph(job, Path(scratch) if job.shipped else None)
         indices = range(chunk.start, chunk.stop)
         if job.output == "samples":
+            spill = None
+            if job.spill_dir is not None:
+                spill = os.path.join(job.spill_dir, f"chunk-{chunk.index}.npy")
             collector = SampleCollector(chunk.start, frames[chunk.start: chunk.stop],
-                                        np.dtype(job.points_dtype), job.color, job.what)
+                                        np.dtype(job.points_dtype), job.color, job.what, spill)
             warnings = evaluate_frames(graph, job.node, job.port, frames, indices, collector,
                                        on_frame=on_frame, should_stop=should_stop)
             return ChunkResult(chunk, samples=collector.result(warnings), warnings=warnings,

@@ -7,10 +7,17 @@ every frame) and, when colours are asked for, the attribute they come from.
 worker process or a Dask task) into one compact :class:`SampleChunk`;
 :meth:`SampleChunk.samples` unpacks them again, so a writer sees the same
 sequence of samples whether the frames were evaluated here or elsewhere.
+
+Worker processes on the same machine *spill* the chunk's points into an
+``.npy`` file in a scratch directory of the calling process instead of sending
+them through a pipe (which pickles, copies and unpickles hundreds of MB); the
+calling process maps the file, writes the frames and deletes it.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -64,7 +71,7 @@ class SampleChunk:
     Attributes:
         start: index of the first frame in the bake's frame list.
         frames: (n,) frame numbers.
-        points: (n, V, 3) positions.
+        points: (n, V, 3) positions, or ``None`` when they were spilled to ``points_file``.
         faces: (F, 3) faces (one topology for the whole chunk).
         topology: its topology key.
         colors: chunk-relative index -> colour attribute, only where it changed.
@@ -78,13 +85,24 @@ class SampleChunk:
     topology: str
     colors: dict[int, np.ndarray]
     warnings: tuple[str, ...] = ()
+    points_file: str | None = None
 
     def samples(self) -> Iterator[FrameSample]:
+        points = self.points
+        if points is None:
+            assert self.points_file is not None
+            points = np.load(self.points_file, mmap_mode="r")
         for k, frame in enumerate(self.frames):
             yield FrameSample(
-                self.start + k, float(frame), self.points[k], self.faces, self.topology,
+                self.start + k, float(frame), points[k], self.faces, self.topology,
                 self.colors.get(k),
             )
+
+    def discard(self) -> None:
+        """Delete a spilled points file."""
+        if self.points_file is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(self.points_file)
 
 
 def check_topology(first_count: int, first_key: str, first_frame: float, mesh_count: int,
@@ -104,11 +122,15 @@ def check_topology(first_count: int, first_key: str, first_frame: float, mesh_co
 
 
 class SampleCollector:
-    """Gathers the samples of a contiguous frame range into a :class:`SampleChunk`."""
+    """Gathers the samples of a contiguous frame range into a :class:`SampleChunk`.
+
+    With ``spill`` (a file path) the points go into that ``.npy`` file, not memory.
+    """
 
     def __init__(self, start: int, frames: list[float], dtype: np.dtype, color: str | None,
-                 what: str) -> None:
+                 what: str, spill: str | None = None) -> None:
         self.start = start
+        self.spill = spill
         self.frames = frames
         self.dtype = np.dtype(dtype)
         self.color = color
@@ -122,7 +144,12 @@ class SampleCollector:
     def frame(self, index: int, frame: float, mesh: Mesh) -> None:
         k = index - self.start
         if self.points is None:
-            self.points = np.empty((len(self.frames), mesh.vertex_count, 3), dtype=self.dtype)
+            shape = (len(self.frames), mesh.vertex_count, 3)
+            if self.spill is None:
+                self.points = np.empty(shape, dtype=self.dtype)
+            else:
+                self.points = np.lib.format.open_memmap(self.spill, mode="w+",
+                                                        dtype=self.dtype, shape=shape)
             self.faces = np.array(mesh.faces, copy=True)
             self.topology = mesh.topology_key
         else:
@@ -139,8 +166,13 @@ class SampleCollector:
         if self.points is None:
             raise BakeError("no frames were evaluated")
         assert self.faces is not None
-        return SampleChunk(self.start, np.asarray(self.frames, dtype=np.float64), self.points,
-                           self.faces, self.topology, self.colors, warnings)
+        points: np.ndarray | None = self.points
+        if self.spill is not None:
+            assert isinstance(self.points, np.memmap)
+            self.points.flush()
+            self.points = points = None
+        return SampleChunk(self.start, np.asarray(self.frames, dtype=np.float64), points,
+                           self.faces, self.topology, self.colors, warnings, self.spill)
 
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:

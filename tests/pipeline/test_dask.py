@@ -24,7 +24,9 @@ distributed = pytest.importorskip("distributed")
     ("shot.glb", {}),
     ("seq", {"format": "obj"}),
     ("seq", {"format": "ply", "shared_fs": True}),
-], ids=["cache", "usd", "glb", "obj-returned", "ply-written-by-workers"])
+    ("cache.npz", {"shared_fs": True}),
+], ids=["cache", "usd", "glb", "obj-returned", "ply-written-by-workers",
+        "cache-points-left-by-workers"])
 def test_a_two_worker_cluster_writes_the_bytes_of_a_serial_bake(example: Path, tmp_path: Path,
                                                                 dask_client, out: str,
                                                                 kwargs: dict):
@@ -34,6 +36,7 @@ def test_a_two_worker_cluster_writes_the_bytes_of_a_serial_bake(example: Path, t
     assert [p.name for p in serial.paths] == [p.name for p in on_dask.paths]
     for a, b in zip(serial.paths, on_dask.paths, strict=True):
         assert a.read_bytes() == b.read_bytes()
+    assert sorted(p.name for p in (tmp_path / "dask").iterdir()) == [out]  # no scratch left
 
 
 def test_a_scheduler_address_splits_the_frames_into_worker_ranges(example: Path, tmp_path: Path,
