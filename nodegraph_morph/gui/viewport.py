@@ -26,13 +26,14 @@ from PySide6.QtCore import Signal
 
 from nodegraph_morph.gui.camera import Camera
 from nodegraph_morph.gui.colors import Legend, heat_ramp
-from nodegraph_morph.gui.mesh_item import DISPLAY_MODES, MeshItem
+from nodegraph_morph.gui.mesh_item import DISPLAY_MODES, LinesItem, MeshItem, grid_lines
 from nodegraph_morph.gui.tools import ViewportTool
 from nodegraph_morph.gui.worker import EvalResult
 
 __all__ = ["LegendWidget", "Viewport", "image_array"]
 
 BACKGROUND = (40, 42, 47)
+GRID_COLOR = (1.0, 1.0, 1.0, 0.11)
 
 
 def _matrix(m: np.ndarray) -> QtGui.QMatrix4x4:
@@ -127,8 +128,8 @@ class Viewport(gl.GLViewWidget):
         self.camera = Camera()
         self.mesh_item = MeshItem()
         self.addItem(self.mesh_item)
-        self.grid = gl.GLGridItem(color=(255, 255, 255, 28))
-        self.grid.rotate(90, 1, 0, 0)
+        self.grid = LinesItem(translucent=True)
+        self.grid.setDepthValue(-1)
         self.addItem(self.grid)
         self.document: Any = None
         self.last_draw_ms = 0.0
@@ -228,12 +229,10 @@ class Viewport(gl.GLViewWidget):
         self.camera.width, self.camera.height = max(self.width(), 1), max(self.height(), 1)
         self.camera.frame(lo, hi)
         size = float(np.max(hi - lo)) or 1.0
-        spacing = 10 ** math.floor(math.log10(size / 2.0)) if size > 0 else 1.0
-        self.grid.resetTransform()
-        self.grid.rotate(90, 1, 0, 0)
-        self.grid.translate((lo[0] + hi[0]) / 2, lo[1], (lo[2] + hi[2]) / 2)
-        self.grid.setSpacing(spacing, spacing)
-        self.grid.setSize(size * 3, size * 3)
+        spacing = 10.0 ** math.floor(math.log10(size / 2.0))
+        center = np.array([(lo[0] + hi[0]) / 2, lo[1], (lo[2] + hi[2]) / 2])
+        points, segments = grid_lines(center, size * 3.0, spacing)
+        self.grid.set_data(points, GRID_COLOR, segments)
         self.update()
 
     # -- tools -----------------------------------------------------------------------------
