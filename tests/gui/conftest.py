@@ -39,6 +39,12 @@ def gl_policy(request, monkeypatch):
     """Keep GL out of non-gl tests; skip gl tests without a display."""
     if request.node.get_closest_marker("gl") is None:
         monkeypatch.setenv("NODEGRAPH_MORPH_NO_GL", "1")
+        from PySide6.QtOpenGLWidgets import QOpenGLWidget
+
+        def refuse(self, *args, **kwargs):
+            raise AssertionError("a test without the gl marker created an OpenGL widget")
+
+        monkeypatch.setattr(QOpenGLWidget, "__init__", refuse)
     elif not _has_display():
         pytest.skip("needs a display with OpenGL (run under xvfb-run, QT_QPA_PLATFORM=xcb)")
 
