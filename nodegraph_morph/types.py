@@ -156,6 +156,7 @@ class CurveBlock:
     def point_count(self) -> int:
         return int(self.points.shape[1])
 
+    @cached_property
     def signature(self) -> tuple[Any, ...]:
         """Everything but the point values: equal signatures mean rows line up."""
         shape = tuple(sorted((k, _hashable(v)) for k, v in self.shape.items()))
@@ -234,7 +235,7 @@ class CurveSet:
 
     def signature(self) -> tuple[Any, ...]:
         """Block structure (not point values); equal signatures mean rows line up."""
-        return (self.vertex_count, tuple(b.signature() for b in self.blocks))
+        return (self.vertex_count, tuple(b.signature for b in self.blocks))
 
     def copy(self) -> CurveSet:
         """A deep copy of the point arrays (vertex ids and the source mesh are shared)."""

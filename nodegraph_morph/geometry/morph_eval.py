@@ -90,17 +90,16 @@ _GAUSS = 0.5 / np.sqrt(3.0)  # 2-point Gauss-Legendre nodes at 0.5 -+ this, on [
 
 
 @jit
-def _speed(coefficients, m, u):  # pragma: no cover - compiled
-    """|d curve / du| of curve m at u."""
-    n_segments = coefficients.shape[0]
-    i, s = locate(u, n_segments)
-    _, w_chord, w0, w1 = basis(s, 1)
+def _segment_speed(coefficients, i, m, s, n_segments):  # pragma: no cover - compiled
+    """|d curve / du| of curve m at local parameter s of segment i."""
+    t = 1.0 - s
+    w_chord = 6.0 * s * t
+    w0 = t * (1.0 - 3.0 * s)
+    w1 = s * (3.0 * s - 2.0)
     total = 0.0
     for k in range(3):
-        p0 = coefficients[i, m, 0, k]
-        p1 = coefficients[i, m, 2, k]
-        d = ((w_chord * (p1 - p0) + w0 * coefficients[i, m, 1, k])
-             + w1 * coefficients[i, m, 3, k]) * n_segments
+        d = ((w_chord * (coefficients[i, m, 2, k] - coefficients[i, m, 0, k])
+              + w0 * coefficients[i, m, 1, k]) + w1 * coefficients[i, m, 3, k]) * n_segments
         total += d * d
     return np.sqrt(total)
 
@@ -109,17 +108,23 @@ def _speed(coefficients, m, u):  # pragma: no cover - compiled
 def _tables_kernel(coefficients, rows, out):  # pragma: no cover - compiled
     size = out.shape[1]
     last = size - 1
+    n_segments = coefficients.shape[0]
+    per_segment = last // n_segments
     step = 1.0 / last
     cum = np.empty(size)
     for r in range(rows.shape[0]):
         m = rows[r]
         cum[0] = 0.0
         total = 0.0
-        for j in range(1, size):
-            mid = (j - 0.5) * step
-            total += 0.5 * step * (_speed(coefficients, m, mid - _GAUSS * step)
-                                   + _speed(coefficients, m, mid + _GAUSS * step))
-            cum[j] = total
+        j = 0
+        for i in range(n_segments):
+            for q in range(per_segment):
+                a = (q + 0.5 - _GAUSS) / per_segment
+                b = (q + 0.5 + _GAUSS) / per_segment
+                total += 0.5 * step * (_segment_speed(coefficients, i, m, a, n_segments)
+                                       + _segment_speed(coefficients, i, m, b, n_segments))
+                j += 1
+                cum[j] = total
         out[m, 0] = 0.0
         if total > 0.0:
             for j in range(1, last):
@@ -246,34 +251,23 @@ def _points_numpy(coefficients: FloatArray, m: IndexArray, u: FloatArray) -> Flo
     return np.where(lower[..., None], p0 + value, p1 + value)
 
 
-def _speeds_numpy(coefficients: FloatArray, m: IndexArray, u: FloatArray) -> FloatArray:
-    """|d curve / du| (...) of curves m (...) at u (...)."""
-    n_segments = coefficients.shape[0]
-    x = u * n_segments
-    i = np.where(x >= n_segments - 1, n_segments - 1, np.where(x > 0.0, np.floor(x), 0.0))
-    i = i.astype(np.intp)
-    s = x - i
-    t = 1.0 - s
-    seg = coefficients[i, m]
-    w_chord, w0, w1 = 6.0 * s * t, t * (1.0 - 3.0 * s), s * (3.0 * s - 2.0)
-    d = ((w_chord[..., None] * (seg[..., 2, :] - seg[..., 0, :])
-          + w0[..., None] * seg[..., 1, :]) + w1[..., None] * seg[..., 3, :]) * n_segments
-    return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
-
-
 def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -> None:
     size = out.shape[1]
     last = size - 1
+    n_segments = coefficients.shape[0]
+    per_segment = last // n_segments
     step = 1.0 / last
-    mids = (np.arange(1, size) - 0.5) * step
     inner = np.arange(1, last) / last
+    local = (np.arange(per_segment) + 0.5) / per_segment
+    offset = _GAUSS / per_segment
+    seg = np.repeat(np.arange(n_segments), per_segment)
     chunk = max(1, NUMPY_CHUNK // size)
     for lo in range(0, rows.size, chunk):
         m = rows[lo:lo + chunk]
-        mm = np.broadcast_to(m[:, None], (m.size, last))
-        grid = np.broadcast_to(mids, (m.size, last))
-        lengths = 0.5 * step * (_speeds_numpy(coefficients, mm, grid - _GAUSS * step)
-                                + _speeds_numpy(coefficients, mm, grid + _GAUSS * step))
+        lengths = np.zeros((m.size, last))
+        for s in (np.tile(local - offset, n_segments), np.tile(local + offset, n_segments)):
+            lengths = lengths + _segment_speeds_numpy(coefficients, seg, m, s)
+        lengths = 0.5 * step * lengths
         cum = np.cumsum(lengths, axis=1)
         total = cum[:, -1:]
         table = np.empty((m.size, size), dtype=out.dtype)
@@ -282,6 +276,18 @@ def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -
         table[:, 1:last] = np.where(total > 0.0, cum[:, :-1] / safe, inner)
         table[:, last] = 1.0
         out[m] = table
+
+
+def _segment_speeds_numpy(coefficients: FloatArray, seg: IndexArray, m: IndexArray,
+                          s: FloatArray) -> FloatArray:
+    """(R, J) speeds of curves m (R,) at local parameters s (J,) of segments seg (J,)."""
+    n_segments = coefficients.shape[0]
+    c = coefficients[seg[None, :], m[:, None]]  # (R, J, 4, 3)
+    t = 1.0 - s
+    w_chord, w0, w1 = 6.0 * s * t, t * (1.0 - 3.0 * s), s * (3.0 * s - 2.0)
+    d = ((w_chord[:, None] * (c[..., 2, :] - c[..., 0, :]) + w0[:, None] * c[..., 1, :])
+         + w1[:, None] * c[..., 3, :]) * n_segments
+    return np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
 
 
 def _slopes_numpy(rows: FloatArray, j: IndexArray, h: float) -> FloatArray:

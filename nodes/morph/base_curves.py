@@ -158,9 +158,10 @@ class BaseCurves(NodeType):
             rows_in, uncovered = self._input_rows(ctx)
             rows = np.union1d(rows, rows_in)
         self._place(source, target, p, rows)
-        kind, shape = curve_shape(p)
-        block = CurveBlock(self.vertex_ids, self.points, kind, shape, (), ctx.node_id)
-        curves = CurveSet((block,), {}, source.vertex_count, source)
+        if rebuild:
+            kind, shape = curve_shape(p)
+            self.block = CurveBlock(self.vertex_ids, self.points, kind, shape, (), ctx.node_id)
+        curves = CurveSet((self.block,), {}, source.vertex_count, source)
         if rows is None or rebuild or uncovered:
             ctx.set_changes("curves", Changes.all())
             ctx.report_rows(self.vertex_ids.size)

@@ -255,10 +255,11 @@ class CurveMorph(NodeType):
                 idx = np.arange(s.count, dtype=np.int64)
             else:
                 idx = c.indices
+            bounds = [self.blocks[k].lo - self.set_offsets[i] for k in range(a, b)]
+            cuts = np.searchsorted(idx, [*bounds, s.count])
             for k in range(a, b):
                 blk = self.blocks[k]
-                lo, hi = blk.lo - self.set_offsets[i], blk.hi - self.set_offsets[i]
-                local = idx[(idx >= lo) & (idx < hi)] - lo
+                local = idx[cuts[k - a]:cuts[k - a + 1]] - bounds[k - a]
                 if local.size:
                     blk.refresh(local, samples)
                     curve_rows.append(local + blk.lo)

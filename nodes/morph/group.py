@@ -47,6 +47,8 @@ from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet
 from nodes.morph._common import CURVE_KINDS, changed
 
 STRUCTURE_PARAMS = ("mode", "points", "kind", "alpha", "up")
+CHUNK = 1024
+"""Curves per cached partial sum of the centroid."""
 
 
 @register
@@ -87,7 +89,8 @@ class Group(NodeType):
         edit = self._offsets(p["edit"], n_ctrl)
         signature = (tuple(m.signature() for m in members), n_ctrl)
         full = (ctx.full or getattr(self, "signature", None) != signature
-                or changed(ctx, STRUCTURE_PARAMS))
+                or changed(ctx, STRUCTURE_PARAMS)
+                or self._ids_moved(members, member_changes))
         if full:
             self._allocate(members, signature)
         member_rows = self._member_rows(members, member_changes, full)
@@ -139,6 +142,19 @@ class Group(NodeType):
         offsets[1:-1] = edit
         return offsets
 
+    def _ids_moved(self, members: list[CurveSet], changes: list[Changes]) -> bool:
+        """A member reported all rows: do its curves now move other vertices?"""
+        old = getattr(self, "out_blocks", None)
+        if not old:
+            return False
+        blocks = iter(old)
+        for member, change in zip(members, changes, strict=True):
+            for block in member.blocks:
+                mine = next(blocks)
+                if change.is_all and not np.array_equal(block.vertex_ids, mine.vertex_ids):
+                    return True
+        return False
+
     # -- bookkeeping ---------------------------------------------------------------
     def _allocate(self, members: list[CurveSet], signature: Any) -> None:
         self.signature = signature
@@ -146,7 +162,10 @@ class Group(NodeType):
         self.member_offsets = np.concatenate(
             [[0], np.cumsum([m.count for m in members])[:-1]]).astype(np.int64)
         self.sums: list[np.ndarray | None] = [None] * len(members)
+        self.chunk_sums: list[list[np.ndarray | None]] = [[None] * len(m.blocks)
+                                                          for m in members]
         self.rest: np.ndarray | None = None
+        self.out_blocks: tuple[CurveBlock, ...] | None = None
 
     @staticmethod
     def _member_rows(members: list[CurveSet], changes: list[Changes], full: bool
@@ -156,25 +175,48 @@ class Group(NodeType):
         return [c.resolve(m.count) for m, c in zip(members, changes, strict=True)]
 
     # -- centroid ------------------------------------------------------------------
-    def _member_sum(self, member: CurveSet, mode: str, n_ctrl: int) -> np.ndarray:
+    def _block_points(self, block: CurveBlock, rows: slice, mode: str, n_ctrl: int
+                      ) -> np.ndarray:
+        """Points (r, n_ctrl, 3) of block rows that enter the centroid."""
+        points = block.points[rows]
+        if block.point_count == n_ctrl and (mode == "direct" or block.kind != "bspline"):
+            return points
+        u = np.broadcast_to(np.arange(n_ctrl) / (n_ctrl - 1), (points.shape[0], n_ctrl))
+        return splines.evaluate(points, u, block.kind, **dict(block.shape))
+
+    def _member_sum(self, i: int, member: CurveSet, rows: np.ndarray | None, mode: str,
+                    n_ctrl: int) -> np.ndarray:
+        """Sum of member i's centroid points, from cached per-chunk sums.
+
+        Only the chunks of ``CHUNK`` curves that hold changed ``rows`` are
+        re-summed (all when ``rows`` is None), so an incremental update gives
+        bitwise the same sum as a full one.
+        """
+        cache = self.chunk_sums[i]
         total = np.zeros((n_ctrl, 3))
-        u = np.arange(n_ctrl) / (n_ctrl - 1)
-        for block in member.blocks:
-            if block.count == 0:
-                continue
-            if block.point_count == n_ctrl and (mode == "direct" or block.kind != "bspline"):
-                total += block.points.sum(axis=0)
+        for b, block in enumerate(member.blocks):
+            count = block.count
+            n_chunks = -(-count // CHUNK)
+            if cache[b] is None or rows is None:
+                cache[b] = np.zeros((n_chunks, n_ctrl, 3))
+                touched = range(n_chunks)
             else:
-                grid = np.broadcast_to(u, (block.count, n_ctrl))
-                total += splines.evaluate(block.points, grid, block.kind,
-                                          **dict(block.shape)).sum(axis=0)
+                lo, hi = int(member.offsets[b]), int(member.offsets[b + 1])
+                local = rows[(rows >= lo) & (rows < hi)] - lo
+                touched = np.unique(local // CHUNK).tolist()
+            for c in touched:
+                part = self._block_points(block, slice(c * CHUNK, (c + 1) * CHUNK), mode, n_ctrl)
+                cache[b][c] = np.add.reduce(part, axis=0)
+            total += np.add.reduce(cache[b], axis=0) if n_chunks else 0.0
         return total
 
     def _update_centroid(self, members: list[CurveSet], rows: list[np.ndarray], mode: str,
                          n_ctrl: int, p: Any, full: bool) -> bool:
         for i, member in enumerate(members):
-            if full or self.sums[i] is None or rows[i].size:
-                self.sums[i] = self._member_sum(member, mode, n_ctrl)
+            if full or self.sums[i] is None:
+                self.sums[i] = self._member_sum(i, member, None, mode, n_ctrl)
+            elif rows[i].size:
+                self.sums[i] = self._member_sum(i, member, rows[i], mode, n_ctrl)
         counts = np.array([m.count for m in members], dtype=np.float64)
         sums = np.stack([s for s in self.sums if s is not None])
         rest = _weighted_centroid(sums, counts, p["centroid"])
@@ -192,10 +234,9 @@ class Group(NodeType):
             local = rows[i]
             if local.size == 0:
                 continue
+            cuts = np.searchsorted(local, member.offsets)
             for b, block in enumerate(member.blocks):
-                lo = int(member.offsets[b])
-                hi = int(member.offsets[b + 1])
-                sel = local[(local >= lo) & (local < hi)] - lo
+                sel = local[cuts[b]:cuts[b + 1]] - int(member.offsets[b])
                 if sel.size == 0:
                     continue
                 src = block.points[sel]
@@ -226,13 +267,14 @@ class Group(NodeType):
 
     # -- output --------------------------------------------------------------------
     def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str) -> CurveSet:
-        blocks = []
+        if getattr(self, "out_blocks", None) is None:  # same layout: reuse the block objects
+            self.out_blocks = tuple(
+                CurveBlock(block.vertex_ids, self.out_points[i][b], block.kind, block.shape,
+                           (*block.group_path, node_id), block.origin)
+                for i, member in enumerate(members) for b, block in enumerate(member.blocks))
+        blocks = self.out_blocks
         controls: dict[str, ControlCurve] = {}
-        for i, member in enumerate(members):
-            for b, block in enumerate(member.blocks):
-                blocks.append(CurveBlock(block.vertex_ids, self.out_points[i][b], block.kind,
-                                         block.shape, (*block.group_path, node_id),
-                                         block.origin))
+        for member in members:
             for gid, ctrl in member.controls.items():
                 controls[gid] = ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
                                              (*ctrl.parent_path, node_id), ctrl.mode,
@@ -242,7 +284,7 @@ class Group(NodeType):
         controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)
         source = next((m.source for m in members if m.source is not None), None)
         vertex_count = members[0].vertex_count if members else 0
-        return CurveSet(tuple(blocks), controls, vertex_count, source)
+        return CurveSet(blocks, controls, vertex_count, source)
 
 
 def _weighted_centroid(sums: np.ndarray, counts: np.ndarray, weighting: str) -> np.ndarray:

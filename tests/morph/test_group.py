@@ -7,6 +7,7 @@ import pytest
 from _morph_helpers import bent, grid
 
 import nodegraph_morph as ngm
+from nodegraph_morph.fileformat import dumps, loads
 
 
 def two_regions(mode: str = "direct", k_right: int = 2):
@@ -127,3 +128,18 @@ def test_a_member_change_in_space_mode_moves_the_centroid_and_recomputes_the_gro
                  edit_offsets=[[[0, 0.3, 0], [0, 0, 0]]])
     g.evaluate(morph, frame=6)
     assert g.last_stats.rows("root") == 80  # the centroid moved: every member follows
+
+
+def test_a_member_that_moves_other_vertices_with_the_same_count_is_picked_up():
+    g, nodes, root, morph, _v = two_regions()
+    left_base, right_base = nodes["left"][0], nodes["right"][0]
+    g.set_param(left_base, "profile", [[0, 0.3, 0], [0, 0.3, 0]])
+    g.evaluate(morph, frame=6)
+    # Swap the two regions' vertex sets: same counts, same layout, other vertices.
+    g.set_param(left_base, "indices", nodes["right"][2])
+    g.set_param(right_base, "indices", nodes["left"][2])
+    out = g.evaluate(morph, frame=6)
+    fresh = loads(dumps(g)).evaluate("morph", frame=6)
+    assert np.array_equal(out.vertices, fresh.vertices)
+    ids = np.concatenate([b.vertex_ids for b in g.evaluate(root).blocks])
+    assert np.array_equal(ids, np.concatenate([nodes["right"][2], nodes["left"][2]]))
