@@ -326,7 +326,7 @@ class Graph:
             if all(values_equal(new[k], n.params[k]) for k in values):
                 return
             n._params = FrozenDict(new)
-            self._edited()
+            self.revision += 1  # the topology is unchanged: keep the cached order
             self._evaluator.params_changed(n.id)
 
     def update_settings(self, **values: Any) -> None:
