@@ -372,108 +372,159 @@ def bake(
     chunk_size = _positive_int("chunk_size", chunk_size)
     if isinstance(retries, bool) or not isinstance(retries, (int, np.integer)) or retries < 0:
         raise BakeError(f"retries must be a whole number >= 0, got {retries!r}")
-    options = _options(g, target, evaluated, stem, defaults, color, meters_per_unit, up_axis,
+    options = _options(g, evaluated, stem, defaults, color, meters_per_unit, up_axis,
                        interpolation, frame_values, source.label)
-    writer_cls = None if spec.is_sequence else output_writer_class(spec)
+    writer_class = None if spec.is_sequence else output_writer_class(spec)
     prepare(spec)
 
-    warnings: list[str] = []
-    retried: list[str] = []
-    if options.color is not None and spec.is_sequence and spec.format != "ply":
-        warnings.append(f"color: {spec.format.upper()} files hold no vertex colours; ignored")
-    plan = None
+    run = _Bake(source, eval_id, eval_port, frame_values, spec, options, progress)
     if spec.is_sequence:
-        names = sequence_names(frame_values, spec.format, stem=stem or target.name,
-                               template=spec.template)
-        plan = SequencePlan(os.fspath(spec.path.resolve()), tuple(names), spec.format,
-                            options.color if spec.format == "ply" else None)
-    writer = None if writer_cls is None else writer_cls(spec.path, frame_values, options)
-    counter = _Progress(frame_values, progress)
+        run.plan_sequence(stem or target.name)
+    else:
+        assert writer_class is not None
+        run.writer = writer_class(spec.path, frame_values, options)
+    try:
+        if scheduler is not None:
+            runner = run.on_dask(scheduler, workers, chunk_size, int(retries), shared_fs)
+        elif workers is not None and workers > 1 and len(frame_values) > 1:
+            runner = run.in_processes(workers, chunk_size)
+        else:
+            runner = run.serially()
+        paths = run.finish()
+    except BaseException:
+        run.abort()
+        raise
+    return BakeResult(paths, spec, frame_values, evaluated.name, runner,
+                      time.perf_counter() - t0, run.warnings, run.retries)
 
-    def deliver(result: ChunkResult, report: bool) -> None:
+
+class _Bake:
+    """One bake under way: what to evaluate, where it goes, and the three ways to run it."""
+
+    def __init__(self, source: _Source, node: str, port: str, frames: list[float],
+                 spec: OutputSpec, options: ExportOptions,
+                 progress: ProgressCallback | None) -> None:
+        self.source = source
+        self.node = node
+        self.port = port
+        self.frames = frames
+        self.spec = spec
+        self.options = options
+        self.counter = _Progress(frames, progress)
+        self.plan: SequencePlan | None = None
+        self.writer: AnimationWriter | None = None
+        self.warnings: list[str] = []
+        self.retries: list[str] = []
+
+    def plan_sequence(self, stem: str) -> None:
+        spec = self.spec
+        names = sequence_names(self.frames, spec.format, stem=stem, template=spec.template)
+        ply_color = self.options.color if spec.format == "ply" else None
+        if self.options.color is not None and ply_color is None:
+            self.warn(f"color: {spec.format.upper()} files hold no vertex colours; ignored")
+        self.plan = SequencePlan(os.fspath(spec.path.resolve()), tuple(names), spec.format,
+                                 ply_color)
+
+    def warn(self, line: str) -> None:
+        if line not in self.warnings:
+            self.warnings.append(line)
+
+    # -- the job sent to workers, and what comes back --------------------------------
+    def job(self, output: str, *, ship: bool = False, spill_dir: str | None = None) -> BakeJob:
+        g, writer = self.source.graph, self.writer
+        return BakeJob(
+            graph_text=self.source.json_text(), base_dir=job_base_dir(g),
+            source=self.source.label, node=self.node, port=self.port,
+            frames=tuple(self.frames), output=output, sequence=self.plan,
+            points_dtype=writer.points_dtype.str if writer else "<f8",
+            color=self.options.color if writer else None,
+            what=writer.what if writer else "",
+            shipped=ship_input_files(g) if ship else (), spill_dir=spill_dir,
+        )
+
+    def deliver(self, result: ChunkResult, *, report: bool) -> None:
+        """Write what a chunk sent back (in chunk order); ``report`` its frames as done."""
         for line in result.warnings:
-            if line not in warnings:
-                warnings.append(line)
+            self.warn(line)
         start = result.chunk.start
         if result.samples is not None:
-            assert writer is not None
+            assert self.writer is not None
             try:
                 for sample in result.samples.samples():
-                    writer.add(sample)
+                    self.writer.add(sample)
             finally:
                 result.samples.discard()
         if result.encoded is not None:
-            assert plan is not None
-            seq = plan.writer()
+            assert self.plan is not None
+            files = self.plan.writer()
             for k, data in enumerate(result.encoded):
-                seq.write_bytes(start + k, data)
+                files.write_bytes(start + k, data)
         if report:
             for index in range(start, result.chunk.stop):
-                counter.frame(index)
+                self.counter.frame(index)
 
-    def job(output: str, shipped: tuple = (), spill_dir: str | None = None) -> BakeJob:
-        return BakeJob(
-            graph_text=source.json_text(), base_dir=job_base_dir(g), source=source.label,
-            node=eval_id, port=eval_port, frames=tuple(frame_values), output=output,
-            sequence=plan, points_dtype=writer.points_dtype.str if writer else "<f8",
-            color=options.color if writer else None, what=writer.what if writer else "",
-            shipped=shipped, spill_dir=spill_dir,
-        )
-
-    try:
-        if scheduler is not None:
-            shared = (scheduler == LOCAL) if shared_fs is None else bool(shared_fs)
-            with dask_client(scheduler, workers) as (client, runner), \
-                    _shared_scratch(spec, shared and writer is not None) as spill_dir:
-                parts = workers if (workers and scheduler != LOCAL) else worker_slots(client)
-                chunks = plan_chunks(len(frame_values), parts, chunk_size)
-                if spec.is_sequence:
-                    work = job("files" if shared else "bytes", shipped=() if shared
-                               else ship_input_files(g))
-                else:
-                    work = job("samples", shipped=() if shared else ship_input_files(g),
-                               spill_dir=spill_dir)
-                if shared:
-                    runner += ", shared file system"
-                run_on_dask(client, work, chunks, retries=int(retries),
-                            on_result=lambda r: deliver(r, True), on_retry=retried.append)
-        elif workers is not None and workers > 1 and len(frame_values) > 1:
-            chunks = plan_chunks(len(frame_values), workers, chunk_size)
-            runner = f"{len(chunks)} worker processes"
-            # Workers leave their points in local scratch files (TMPDIR), not in a pipe.
-            with tempfile.TemporaryDirectory(prefix="nodegraph-morph-bake-") as scratch:
-                work = job("files") if spec.is_sequence else job("samples", spill_dir=scratch)
-                run_in_processes(work, chunks, len(chunks), on_frame=counter.frame,
-                                 on_result=lambda r: deliver(r, False))
+    # -- runners -----------------------------------------------------------------------
+    def serially(self) -> str:
+        g = self.source.graph
+        if self.plan is not None:
+            sink: Any = _SequenceSink(self.plan)
         else:
-            runner = "serial"
-            sink = _SequenceSink(plan) if plan is not None else _WriterSink(writer, options.color)
-            with g.lock:
-                previous_frame = g.frame
-                try:
-                    lines = evaluate_frames(g, eval_id, eval_port, frame_values,
-                                            range(len(frame_values)), sink, on_frame=counter.frame)
-                finally:
-                    g.set_frame(previous_frame)
-            warnings.extend(line for line in lines if line not in warnings)
-        if writer is not None:
-            paths = [writer.commit()]
-            warnings.extend(writer.warnings)
-        else:
-            assert plan is not None
-            paths = [Path(plan.directory) / name for name in plan.names]
-    except BaseException:
-        if writer is not None:
-            writer.abort()
-        raise
-    if options.color is not None and spec.format == "glb" and writer is not None \
-            and len(writer.color_keys) > 1:
-        warnings.append(f"color: the glb holds the colours of frame {frame_values[0]:g} only")
-    return BakeResult(paths, spec, frame_values, evaluated.name, runner,
-                      time.perf_counter() - t0, warnings, retried)
+            assert self.writer is not None
+            sink = _WriterSink(self.writer, self.options.color)
+        with g.lock:
+            previous_frame = g.frame
+            try:
+                lines = evaluate_frames(g, self.node, self.port, self.frames,
+                                        range(len(self.frames)), sink,
+                                        on_frame=self.counter.frame)
+            finally:
+                g.set_frame(previous_frame)
+        for line in lines:
+            self.warn(line)
+        return "serial"
+
+    def in_processes(self, workers: int, chunk_size: int | None) -> str:
+        chunks = plan_chunks(len(self.frames), workers, chunk_size)
+        # Workers leave their points in local scratch files (TMPDIR), not in a pipe.
+        with tempfile.TemporaryDirectory(prefix="nodegraph-morph-bake-") as scratch:
+            work = self.job("files") if self.plan else self.job("samples", spill_dir=scratch)
+            run_in_processes(work, chunks, len(chunks), on_frame=self.counter.frame,
+                             on_result=lambda r: self.deliver(r, report=False))
+        return f"{len(chunks)} worker processes"
+
+    def on_dask(self, scheduler: Any, workers: int | None, chunk_size: int | None,
+                retries: int, shared_fs: bool | None) -> str:
+        shared = (scheduler == LOCAL) if shared_fs is None else bool(shared_fs)
+        with dask_client(scheduler, workers) as (client, runner), \
+                _shared_scratch(self.spec, shared and self.writer is not None) as spill_dir:
+            parts = workers if (workers and scheduler != LOCAL) else worker_slots(client)
+            chunks = plan_chunks(len(self.frames), parts, chunk_size)
+            if self.plan is not None:
+                work = self.job("files" if shared else "bytes", ship=not shared)
+            else:
+                work = self.job("samples", ship=not shared, spill_dir=spill_dir)
+            run_on_dask(client, work, chunks, retries=retries,
+                        on_result=lambda r: self.deliver(r, report=True),
+                        on_retry=self.retries.append)
+        return runner + (", shared file system" if shared else "")
+
+    def finish(self) -> list[Path]:
+        if self.writer is None:
+            assert self.plan is not None
+            return [Path(self.plan.directory) / name for name in self.plan.names]
+        path = self.writer.commit()
+        for line in self.writer.warnings:
+            self.warn(line)
+        if self.spec.format == "glb" and len(self.writer.color_keys) > 1:
+            self.warn(f"color: the glb holds the colours of frame {self.frames[0]:g} only")
+        return [path]
+
+    def abort(self) -> None:
+        if self.writer is not None:
+            self.writer.abort()
 
 
-def _options(g: Graph, target: Any, evaluated: Any, stem: str | None, defaults: dict[str, Any],
+def _options(g: Graph, evaluated: Any, stem: str | None, defaults: dict[str, Any],
              color: str | None, meters_per_unit: float | None, up_axis: str | None,
              interpolation: str | None, frames: list[float], label: str) -> ExportOptions:
     color = color if color is not None else defaults.get("color")

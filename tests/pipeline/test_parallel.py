@@ -130,3 +130,26 @@ def test_a_failed_sequence_bake_leaves_only_complete_frames(fails_at_frame_5: Pa
     assert {p.name for p in written} <= {f"after.{f:04d}.obj" for f in range(1, 5)}
     for path in written:  # each is complete: the bytes of the same frame baked serially
         assert path.read_bytes() == (tmp_path / "reference" / path.name).read_bytes()
+
+
+def test_a_curve_morph_with_feedback_colours_bakes_the_same_in_workers(graphs_dir: Path,
+                                                                       tmp_path: Path):
+    """The ICT jaw graph: curves in a group hierarchy, painted timing, incremental frame
+    steps in morph.CurveMorph; colours from its group feedback attribute."""
+    from pxr import Usd, UsdGeom
+
+    from nodegraph_morph.export.colors import attribute_colors
+
+    graph = graphs_dir / "ict_jaw_morph.json"
+    serial = ngm.bake(graph, "1:48:8", tmp_path / "serial.usdc", color="group_id_1")
+    parallel = ngm.bake(graph, "1:48:8", tmp_path / "parallel.usdc", color="group_id_1",
+                        workers=2)
+    assert serial.paths[0].read_bytes() == parallel.paths[0].read_bytes()
+    stage = Usd.Stage.Open(str(parallel.paths[0]))
+    mesh = UsdGeom.Mesh(stage.GetDefaultPrim().GetChild("mesh"))
+    evaluated = ngm.load(graph).evaluate("morph", frame=25)
+    assert np.array_equal(np.asarray(mesh.GetPointsAttr().Get(25)),
+                          evaluated.vertices.astype(np.float32))
+    display = UsdGeom.PrimvarsAPI(mesh).GetPrimvar("displayColor")
+    assert np.array_equal(np.asarray(display.Get(25)),
+                          attribute_colors(evaluated.attributes["group_id_1"]))
