@@ -103,7 +103,13 @@ def run_on_dask(client: Any, job: BakeJob, chunks: list[Chunk], *, retries: int,
     """
     distributed = require_distributed()
     token = uuid.uuid4().hex[:12]
-    [job_future] = client.scatter([job], broadcast=True, hash=False)
+    try:
+        [job_future] = client.scatter([job], broadcast=True, hash=False)
+    except TimeoutError:
+        raise BakeError(
+            f"the Dask cluster at {client.scheduler.address} has no workers: start some "
+            f"(dask worker {client.scheduler.address}) and bake again"
+        ) from None
     owner: dict[Any, tuple[Chunk, int]] = {}
 
     def submit(chunk: Chunk, attempt: int) -> Any:

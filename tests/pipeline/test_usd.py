@@ -61,15 +61,18 @@ def test_the_extent_follows_the_points_on_every_frame(example: Path, tmp_path: P
         assert np.array_equal(extent, np.stack([points.min(0), points.max(0)]))
 
 
-def test_the_stage_passes_usd_validation_of_its_mesh(example: Path, tmp_path: Path):
+def test_the_stage_passes_every_usd_validator(example: Path, tmp_path: Path):
+    from pxr import UsdValidation
+
+    validators = UsdValidation.ValidationContext(
+        UsdValidation.ValidationRegistry().GetOrLoadAllValidators())
+    bare = Usd.Stage.CreateInMemory()
+    UsdGeom.Mesh.Define(bare, "/mesh")
+    assert {e.GetName() for e in validators.Validate(bare)} >= {
+        "MissingDefaultPrim", "MissingMetersPerUnitMetadata", "MissingUpAxisMetadata"}
     out = tmp_path / "morph.usdc"
     ngm.bake(example, "1:3", out)
-    _, mesh = mesh_prim(out)
-    assert mesh.GetPrim().IsA(UsdGeom.Mesh)
-    for frame in (1, 2, 3):
-        points = mesh.GetPointsAttr().Get(frame)
-        computed = UsdGeom.PointBased.ComputeExtent(points)
-        assert np.allclose(np.asarray(computed), np.asarray(mesh.GetExtentAttr().Get(frame)))
+    assert [e.GetMessage() for e in validators.Validate(Usd.Stage.Open(str(out)))] == []
 
 
 @pytest.fixture
