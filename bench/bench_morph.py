@@ -38,6 +38,19 @@ LEAVES = 100
 MIDS = 10
 
 
+def paired_ms(fn, baseline, rounds: int = 7) -> tuple[float, float]:
+    """Best times (ms) of ``fn`` and ``baseline``, measured alternately.
+
+    The machine is shared: alternating the two keeps both under the same load,
+    so their ratio means something even when the absolute figures drift.
+    """
+    a, b = [], []
+    for _ in range(rounds):
+        a.append(best_ms(fn, repeat=1, warmup=0))
+        b.append(best_ms(baseline, repeat=1, warmup=0))
+    return min(a), min(b)
+
+
 @register
 class _GridMesh(NodeType):
     """Synthetic grid mesh (benchmarks only): flat, or bent about the x axis by ``bend``."""
@@ -95,7 +108,8 @@ def build(nx: int, ny: int, spread: float, duration: float) -> ngm.Graph:
     return g
 
 
-def lerp_baseline(n: int) -> float:
+def lerp_function(n: int):
+    """The numpy baseline: per-vertex-timed straight-line blend of n vertices."""
     rng = np.random.default_rng(0)
     src, dst = rng.random((n, 3)), rng.random((n, 3))
     start = np.linspace(10, 110, n)
@@ -105,7 +119,8 @@ def lerp_baseline(n: int) -> float:
         w = np.clip((60.0 - start) / (end - start), 0.0, 1.0)
         return src + w[:, None] * (dst - src)
 
-    return best_ms(lerp, repeat=5)
+    lerp()
+    return lerp
 
 
 def run(quick: bool) -> None:
@@ -113,14 +128,15 @@ def run(quick: bool) -> None:
     n = nx * ny
     section(f"morph: {n} vertices, K = 2 centripetal Catmull-Rom, constant speed, "
             f"{LEAVES} leaf / {MIDS} mid / 1 root groups")
-    lerp_ms = lerp_baseline(n)
-    report("numpy per-vertex-timed lerp (baseline)", lerp_ms)
+    lerp = lerp_function(n)
 
     # 1. every window open: each frame step moves every vertex.
     g = build(nx, ny, spread=0.0, duration=180.0)
     g.evaluate("morph", frame=50.0)
-    frames = iter(np.linspace(51.0, 150.0, 100))
-    full_ms = best_ms(lambda: g.evaluate("morph", frame=next(frames), copy=False), repeat=5)
+    frames = iter(np.linspace(51.0, 150.0, 200))
+    full_ms, lerp_ms = paired_ms(lambda: g.evaluate("morph", frame=next(frames), copy=False),
+                                 lerp, rounds=9)
+    report("numpy per-vertex-timed lerp (baseline)", lerp_ms)
     rows = g.last_stats.rows("morph")
     report(f"full morph frame ({rows} vertices recomputed)", full_ms, lerp_ms, "lerp", "<= 2")
 
@@ -128,33 +144,39 @@ def run(quick: bool) -> None:
         g.evaluator.reset(g.node("morph").id)
         g.evaluate("morph", frame=100.0, copy=False)
 
-    scratch_ms = best_ms(rebuild, repeat=2, warmup=0)
+    scratch_ms, lerp2_ms = paired_ms(rebuild, lerp, rounds=2)
     report("CurveMorph from scratch (prepare curves, arc tables, evaluate)", scratch_ms,
-           lerp_ms, "lerp")
+           lerp2_ms, "lerp")
 
-    # 2. a group edit touching 1% of the vertices.
+    # 2. a group edit touching 1% of the vertices, paired with full frames.
     offsets = iter(np.linspace(0.01, 0.2, 40))
 
     def edit() -> None:
         o = next(offsets)
         g.set_param("leaf37", "edit", [[0.0, o, 0.0], [0.0, o, 0.0]])
-        g.evaluate("morph", frame=100.0, copy=False)
+        g.evaluate("morph", frame=g.frame, copy=False)  # same frame: only the edit
 
-    edit_ms = best_ms(edit, repeat=7)
+    edit()
+    edit_ms, full2_ms = paired_ms(edit, lambda: g.evaluate("morph", frame=next(frames),
+                                                           copy=False), rounds=9)
     rows = g.last_stats.rows("morph")
-    report(f"group edit ({rows} vertices recomputed)", edit_ms, full_ms, "full frame",
-           "<= 0.05")
-    del g
+    report(f"group edit (1% of the vertices; full frame {full2_ms:.1f} ms)", edit_ms,
+           full2_ms, "full frame", "<= 0.05")
+    g.set_param("leaf37", "edit", [[0.0, 0.3, 0.0], [0.0, 0.3, 0.0]])
+    g.evaluate("morph", frame=g.frame, copy=False)
+    report(f"  (CurveMorph recomputed {g.last_stats.rows('morph')} vertices)",
+           g.last_stats.node("morph").ms)
 
     # 3. 1% of the vertices inside their window: gradient over 100 frames, 1-frame windows.
-    g = build(nx, ny, spread=100.0, duration=1.0)
-    g.evaluate("morph", frame=40.0)
-    steps = iter(np.arange(40.05, 60.0, 0.05))
-    step_ms = best_ms(lambda: g.evaluate("morph", frame=next(steps), copy=False), repeat=7)
-    rows = g.last_stats.rows("morph")
-    report(f"frame step, ~1% in window ({rows} vertices recomputed)", step_ms, full_ms,
+    g2 = build(nx, ny, spread=100.0, duration=1.0)
+    g2.evaluate("morph", frame=40.0)
+    steps = iter(np.arange(40.05, 90.0, 0.05))
+    step_ms, full3_ms = paired_ms(lambda: g2.evaluate("morph", frame=next(steps), copy=False),
+                                  lambda: g.evaluate("morph", frame=next(frames), copy=False),
+                                  rounds=9)
+    rows = g2.last_stats.rows("morph")
+    report(f"frame step, ~1% in window ({rows} vertices recomputed)", step_ms, full3_ms,
            "full frame", "<= 0.05")
-    del g
 
     # 4. base curves for 100k vertices.
     g = ngm.Graph()
@@ -169,7 +191,6 @@ def run(quick: bool) -> None:
         g.evaluator.reset(base.id)
         g.evaluate(base)
 
-    base_ms = best_ms(curves, repeat=5)
-    mesh_ms = g.last_stats.node("base").ms
-    report(f"base curves for 100k vertices (node compute {mesh_ms:.1f} ms)", base_ms,
-           lerp_baseline(100_000), "lerp 100k", "< 500 ms")
+    base_ms, lerp100k_ms = paired_ms(curves, lerp_function(100_000), rounds=5)
+    report("base curves for 100k vertices (K = 2, full compute)", base_ms, lerp100k_ms,
+           "lerp 100k", "< 500 ms")

@@ -51,7 +51,8 @@ __all__ = ["arc_tables", "evaluate_timed", "pack", "table_size"]
 
 
 def pack(
-    coefficients: FloatArray, rows: IndexArray | None = None, out: FloatArray | None = None
+    coefficients: FloatArray, rows: IndexArray | slice | None = None,
+    out: FloatArray | None = None,
 ) -> FloatArray:
     """Segment-major copy (segments, M, 4, 3) of coefficients (M or R, segments, 4, 3).
 

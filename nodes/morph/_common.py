@@ -80,3 +80,10 @@ def array_diff_rows(
         differ = old_values[i_old] != new_values[i_new]
     only = np.setxor1d(old_keys, new_keys)
     return np.union1d(only, common[differ]).astype(np.int64)
+
+
+def as_slice(rows: np.ndarray) -> slice | np.ndarray:
+    """``rows`` (sorted unique) as a slice when they are one contiguous run (cheap views)."""
+    if rows.size and int(rows[-1]) - int(rows[0]) + 1 == rows.size:
+        return slice(int(rows[0]), int(rows[-1]) + 1)
+    return rows

@@ -47,6 +47,7 @@ from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
 from nodegraph_morph.registry import register
 from nodegraph_morph.types import CurveBlock, CurveSet, Mesh, Timing
+from nodes.morph._common import as_slice
 
 LINEAR = Easing()
 
@@ -67,8 +68,9 @@ class _Block:
     def refresh(self, local: np.ndarray, samples: int | None) -> None:
         """Re-prepare curves ``local`` (block rows) from the block's current points."""
         b = self.block
-        prepared = splines.prepare(b.points[local], b.kind, **dict(b.shape))
-        pack(prepared.coefficients, local, self.packed)
+        sel = as_slice(local)
+        prepared = splines.prepare(b.points[sel], b.kind, **dict(b.shape))
+        pack(prepared.coefficients, sel, self.packed)
         if self.table is not None and samples is not None:
             arc_tables(self.packed, samples, local, self.table)
 

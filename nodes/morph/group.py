@@ -44,7 +44,7 @@ from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
 from nodegraph_morph.registry import register
 from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet
-from nodes.morph._common import CURVE_KINDS, changed
+from nodes.morph._common import CURVE_KINDS, as_slice, changed
 
 STRUCTURE_PARAMS = ("mode", "points", "kind", "alpha", "up")
 CHUNK = 1024
@@ -239,14 +239,19 @@ class Group(NodeType):
                 sel = local[cuts[b]:cuts[b + 1]] - int(member.offsets[b])
                 if sel.size == 0:
                     continue
-                src = block.points[sel]
+                sel = as_slice(sel)
                 out = self.out_points[i][b]
-                if mode == "direct":
-                    res = src.copy()
+                if mode == "direct" and isinstance(sel, slice):  # views, no copies
+                    src, dst = block.points[sel], out[sel]
+                    dst[:, 0] = src[:, 0]
+                    dst[:, -1] = src[:, -1]
+                    np.add(src[:, 1:-1], self.edit[1:-1], out=dst[:, 1:-1])
+                elif mode == "direct":
+                    res = block.points[sel]  # fancy indexing: a copy
                     res[:, 1:-1] += self.edit[1:-1]
+                    out[sel] = res
                 else:
-                    res = self._space(src, edited, p)
-                out[sel] = res
+                    out[sel] = self._space(block.points[sel], edited, p)
 
     def _space(self, src: np.ndarray, edited: np.ndarray, p: Any) -> np.ndarray:
         n = src.shape[1]
