@@ -23,11 +23,11 @@ after it.
 Arc-length tables ``(M, S)`` hold the cumulative length at ``S = q * segments + 1``
 uniform parameters ``u_k = k / (S - 1)``, normalised by the total length (the
 last entry is exactly 1; a curve of zero length gets ``k / (S - 1)``). Lengths
-come from 2-point Gauss-Legendre quadrature of the speed on every table
+come from the midpoint rule on the speed over every table
 interval; between table entries the inverse ``u(sigma)`` is a monotone cubic
 Hermite with Fritsch-Carlson (harmonic mean) slopes, so a vertex never moves
 backwards. With 4 samples per segment the length fraction reached is within
-3e-4 of the asked one (median over random curves; 6e-3 at the 99th percentile).
+5e-4 of the asked one (median over random curves; 6e-3 at the 99th percentile).
 
 With numba (see :mod:`nodegraph_morph.geometry._backend`) both run as compiled
 kernels; the numpy twins compute the same values (to rounding).
@@ -87,9 +87,6 @@ def _write_point(coefficients, m, u, out, v):  # pragma: no cover - compiled
         out[v, k] = p0 + value if base == 0 else p1 + value
 
 
-_GAUSS = 0.5 / np.sqrt(3.0)  # 2-point Gauss-Legendre nodes at 0.5 -+ this, on [0, 1]
-
-
 @jit
 def _segment_speed(coefficients, i, m, s, n_segments):  # pragma: no cover - compiled
     """|d curve / du| of curve m at local parameter s of segment i."""
@@ -119,11 +116,9 @@ def _tables_kernel(coefficients, rows, out):  # pragma: no cover - compiled
         total = 0.0
         j = 0
         for i in range(n_segments):
-            for q in range(per_segment):
-                a = (q + 0.5 - _GAUSS) / per_segment
-                b = (q + 0.5 + _GAUSS) / per_segment
-                total += 0.5 * step * (_segment_speed(coefficients, i, m, a, n_segments)
-                                       + _segment_speed(coefficients, i, m, b, n_segments))
+            for q in range(per_segment):  # midpoint rule on each table interval
+                total += step * _segment_speed(coefficients, i, m, (q + 0.5) / per_segment,
+                                               n_segments)
                 j += 1
                 cum[j] = total
         out[m, 0] = 0.0
@@ -259,16 +254,12 @@ def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -
     per_segment = last // n_segments
     step = 1.0 / last
     inner = np.arange(1, last) / last
-    local = (np.arange(per_segment) + 0.5) / per_segment
-    offset = _GAUSS / per_segment
+    local = np.tile((np.arange(per_segment) + 0.5) / per_segment, n_segments)
     seg = np.repeat(np.arange(n_segments), per_segment)
     chunk = max(1, NUMPY_CHUNK // size)
     for lo in range(0, rows.size, chunk):
         m = rows[lo:lo + chunk]
-        lengths = np.zeros((m.size, last))
-        for s in (np.tile(local - offset, n_segments), np.tile(local + offset, n_segments)):
-            lengths = lengths + _segment_speeds_numpy(coefficients, seg, m, s)
-        lengths = 0.5 * step * lengths
+        lengths = step * _segment_speeds_numpy(coefficients, seg, m, local)
         cum = np.cumsum(lengths, axis=1)
         total = cum[:, -1:]
         table = np.empty((m.size, size), dtype=out.dtype)
