@@ -32,11 +32,20 @@ not move, not at all once it moved by the fade length or more. So:
 * end points left in place: displacement and rotation both vanish at the
   ROI's ends (the tripled end points make the curve pass through them), no
   step at the border, although the end tangent itself turns when the second
-  point moves;
+  point moves (the limb then leaves the still part at the new tangent, a
+  crease like a joint, not a gap);
 * a translated polyline: ``D`` is the translation everywhere and the rotation
   is zero, so the region moves rigidly whatever the fade;
 * ``deformed == reference``: every displacement and angle is exactly 0 and the
   vertices come back bitwise.
+
+Per edit of the deformed polyline the cost is O(K) for its table plus a few
+vectorised passes over the bound vertices. The arc-length table is built here
+(chord lengths of 4 K parameter samples, accurate also at the B-spline's
+tripled ends where the speed vanishes) and the frames are a vectorised parallel
+transport (:func:`transport`, a log-depth scan of quaternion products), fast
+enough to rebuild on every drag; :mod:`~nodegraph_morph.geometry.arclength` and
+:mod:`~nodegraph_morph.geometry.curveframes` serve batches of curves instead.
 """
 
 from __future__ import annotations
