@@ -143,3 +143,49 @@ def test_a_member_that_moves_other_vertices_with_the_same_count_is_picked_up():
     assert np.array_equal(out.vertices, fresh.vertices)
     ids = np.concatenate([b.vertex_ids for b in g.evaluate(root).blocks])
     assert np.array_equal(ids, np.concatenate([nodes["right"][2], nodes["left"][2]]))
+
+
+def _column_bundle(mode: str):
+    """Curves of one grid column (x = 0), all translated +1 in x: a bundle of parallel lines."""
+    v, f = grid(6, 7)
+    g = ngm.Graph()
+    src = g.add_node("morphtest.ArrayMesh", vertices=v, faces=f)
+    dst = g.add_node("morphtest.ArrayMesh", vertices=v + [1.0, 0.0, 0.0], faces=f)
+    column = np.flatnonzero(v[:, 0] == 0.0)
+    base = g.add_node("morph.BaseCurves", vertices="indices", indices=column)
+    g.connect(src, "mesh", base, "source")
+    g.connect(dst, "mesh", base, "target")
+    grp = g.add_node("morph.Group", name="bundle", mode=mode, alpha=0.0, up=(0, 1, 0))
+    g.connect(base, "curves", grp, "members")
+    return g, grp
+
+
+def test_space_mode_members_keep_their_offset_rotated_with_the_control_curve():
+    from nodegraph_morph.geometry import splines
+
+    g, grp = _column_bundle("space")
+    before = g.evaluate(grp).copy()
+    rest = before.controls[grp.id].rest
+    g.set_param(grp, "edit", [[0.0, 0.0, 0.4], [0.0, 0.0, 0.4]])  # bend in the xz plane
+    after = g.evaluate(grp)
+    edited = after.controls[grp.id].points
+    u = np.array([1 / 3, 2 / 3])
+    c0 = splines.evaluate(rest, u, "catmull-rom")
+    c1 = splines.evaluate(edited, u, "catmull-rom")
+    t1 = splines.derivative(edited, u, "catmull-rom")
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    p0 = before.blocks[0].points[:, 1:3]
+    p1 = after.blocks[0].points[:, 1:3]
+    off0, off1 = p0 - c0, p1 - c1
+    assert np.allclose(np.linalg.norm(off1, axis=2), np.linalg.norm(off0, axis=2))
+    assert np.allclose(np.einsum("mjk,jk->mj", off1, t1), 0.0, atol=1e-9)  # still across it
+    assert np.max(np.abs(np.einsum("mjk,jk->mj", off1, [[1, 0, 0], [1, 0, 0]]))) > 0.01
+
+
+def test_direct_mode_translates_members_without_rotating_them():
+    g, grp = _column_bundle("direct")
+    before = g.evaluate(grp).copy()
+    g.set_param(grp, "edit", [[0.0, 0.0, 0.4], [0.0, 0.0, 0.4]])
+    after = g.evaluate(grp)
+    moved = after.blocks[0].points[:, 1:3] - before.blocks[0].points[:, 1:3]
+    assert np.allclose(moved, [0.0, 0.0, 0.4])
