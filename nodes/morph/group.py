@@ -228,6 +228,9 @@ class Group(NodeType):
     def _apply(self, members: list[CurveSet], rows: list[np.ndarray], mode: str, p: Any,
                all_rows: bool) -> None:
         edited = self.rest + self.edit
+        # x + (-0.0) == x bitwise for every x (signed zeros too): the pinned end
+        # points and unedited coordinates pass through unchanged.
+        self.direct_offsets = np.where(self.edit == 0.0, -0.0, self.edit).ravel()
         if mode == "space" and all_rows:
             self.maps = {}
         for i, member in enumerate(members):
@@ -241,15 +244,12 @@ class Group(NodeType):
                     continue
                 sel = as_slice(sel)
                 out = self.out_points[i][b]
-                if mode == "direct" and isinstance(sel, slice):  # views, no copies
-                    src, dst = block.points[sel], out[sel]
-                    dst[:, 0] = src[:, 0]
-                    dst[:, -1] = src[:, -1]
-                    np.add(src[:, 1:-1], self.edit[1:-1], out=dst[:, 1:-1])
+                if mode == "direct" and isinstance(sel, slice):  # one add over flat rows
+                    n = block.point_count * 3
+                    np.add(block.points[sel].reshape(-1, n), self.direct_offsets,
+                           out=out[sel].reshape(-1, n))
                 elif mode == "direct":
-                    res = block.points[sel]  # fancy indexing: a copy
-                    res[:, 1:-1] += self.edit[1:-1]
-                    out[sel] = res
+                    out[sel] = block.points[sel] + self.direct_offsets.reshape(-1, 3)
                 else:
                     out[sel] = self._space(block.points[sel], edited, p)
 
@@ -279,11 +279,18 @@ class Group(NodeType):
                 for i, member in enumerate(members) for b, block in enumerate(member.blocks))
         blocks = self.out_blocks
         controls: dict[str, ControlCurve] = {}
+        wrapped = getattr(self, "wrapped", {})
+        fresh: dict[int, tuple[ControlCurve, ControlCurve]] = {}
         for member in members:
             for gid, ctrl in member.controls.items():
-                controls[gid] = ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
-                                             (*ctrl.parent_path, node_id), ctrl.mode,
-                                             ctrl.kind, ctrl.curve_count)
+                hit = wrapped.get(id(ctrl))
+                if hit is None or hit[0] is not ctrl:  # control curves are immutable values
+                    hit = (ctrl, ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
+                                              (*ctrl.parent_path, node_id), ctrl.mode,
+                                              ctrl.kind, ctrl.curve_count))
+                fresh[id(ctrl)] = hit
+                controls[gid] = hit[1]
+        self.wrapped = fresh
         rest = self.rest.copy()
         total = sum(m.count for m in members)
         controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)

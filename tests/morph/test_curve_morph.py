@@ -205,3 +205,17 @@ def test_curves_that_carry_no_source_mesh_are_refused():
         CurveMorph._source([CurveSet(())], None)
     v, f = grid(3, 3)
     assert v.shape == (9, 3) and f.shape == (8, 3)
+
+
+def test_ends_are_bitwise_through_a_group_edit_even_for_signed_zeros():
+    g, n = morph_graph()
+    v = n["v"].copy()
+    v[::2, 1] = -0.0  # a negative zero must come out as a negative zero
+    g.set_param(n["src"], "vertices", v)
+    g.set_param(n["dst"], "vertices", bent(v))
+    grp = g.add_node("morph.Group", name="grp", edit=[[0.0, 0.2, 0.0], [0.1, 0.0, 0.0]])
+    g.disconnect(n["base"], "curves", n["morph"], "curves")
+    g.connect(n["base"], "curves", grp, "members")
+    g.connect(grp, "curves", n["morph"], "curves")
+    assert g.evaluate(n["morph"], frame=1.0).vertices.tobytes() == v.tobytes()
+    assert g.evaluate(n["morph"], frame=25.0).vertices.tobytes() == bent(v).tobytes()
