@@ -16,9 +16,9 @@ without temporaries::
     u  = arc-length inverse(t') (speed "constant", from the curve's table)
     out[vertex_ids[r]] = curve(u)
 
-``u = 0`` and ``u = 1`` give the first and last control point bitwise, so a
-vertex is exactly at its source before its window and exactly at its target
-after it.
+``u <= 0`` and ``u >= 1`` copy the first and last control point (bitwise,
+negative zeros included), so a vertex is exactly at its source before its
+window and exactly at its target after it.
 
 Arc-length tables ``(M, S)`` hold the cumulative length at ``S = q * segments + 1``
 uniform parameters ``u_k = k / (S - 1)``, normalised by the total length (the
@@ -76,7 +76,13 @@ def table_size(segments: int, samples_per_segment: int) -> int:
 
 @jit
 def _write_point(coefficients, m, u, out, v):  # pragma: no cover - compiled
-    """``out[v] = curve m at u`` (chord form, exact at segment ends)."""
+    """``out[v] = curve m at u`` (chord form; the end points copied, signed zeros too)."""
+    if u <= 0.0 or u >= 1.0:
+        i = 0 if u <= 0.0 else coefficients.shape[0] - 1
+        q = 0 if u <= 0.0 else 2
+        for k in range(3):
+            out[v, k] = coefficients[i, m, q, k]
+        return
     i, s = locate(u, coefficients.shape[0])
     base, w_chord, w0, w1 = basis(s, 0)
     for k in range(3):
@@ -244,7 +250,11 @@ def _points_numpy(coefficients: FloatArray, m: IndexArray, u: FloatArray) -> Flo
     value = (w_chord[..., None] * (p1 - p0) + w0[..., None] * seg[..., 1, :]) + w1[
         ..., None
     ] * seg[..., 3, :]
-    return np.where(lower[..., None], p0 + value, p1 + value)
+    points = np.where(lower[..., None], p0 + value, p1 + value)
+    first, last = u <= 0.0, u >= 1.0  # end points copied (signed zeros too)
+    points[first] = coefficients[0, m[first], 0]
+    points[last] = coefficients[n_segments - 1, m[last], 2]
+    return points
 
 
 def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -> None:

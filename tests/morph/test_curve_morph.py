@@ -208,14 +208,18 @@ def test_curves_that_carry_no_source_mesh_are_refused():
 
 
 def test_ends_are_bitwise_through_a_group_edit_even_for_signed_zeros():
-    g, n = morph_graph()
-    v = n["v"].copy()
+    v, f = grid(12, 10)
     v[::2, 1] = -0.0  # a negative zero must come out as a negative zero
-    g.set_param(n["src"], "vertices", v)
-    g.set_param(n["dst"], "vertices", bent(v))
+    g = ngm.Graph(settings={"frame_start": 1.0, "frame_end": 25.0})
+    src = g.add_node("morphtest.ArrayMesh", name="src", vertices=v, faces=f)
+    dst = g.add_node("morphtest.ArrayMesh", name="dst", vertices=bent(v), faces=f)
+    base = g.add_node("morph.BaseCurves", name="base", up=(1.0, 0.0, 0.0))
+    g.connect(src, "mesh", base, "source")
+    g.connect(dst, "mesh", base, "target")
     grp = g.add_node("morph.Group", name="grp", edit=[[0.0, 0.2, 0.0], [0.1, 0.0, 0.0]])
-    g.disconnect(n["base"], "curves", n["morph"], "curves")
-    g.connect(n["base"], "curves", grp, "members")
-    g.connect(grp, "curves", n["morph"], "curves")
-    assert g.evaluate(n["morph"], frame=1.0).vertices.tobytes() == v.tobytes()
-    assert g.evaluate(n["morph"], frame=25.0).vertices.tobytes() == bent(v).tobytes()
+    g.connect(base, "curves", grp, "members")
+    morph = g.add_node("morph.CurveMorph", name="morph")
+    g.connect(grp, "curves", morph, "curves")
+    assert np.signbit(g.evaluate(src).vertices[0, 1])
+    assert g.evaluate(morph, frame=1.0).vertices.tobytes() == v.tobytes()
+    assert g.evaluate(morph, frame=25.0).vertices.tobytes() == bent(v).tobytes()
