@@ -612,6 +612,12 @@ class Canvas(QObject):
                     out_port = src_node.outputs().get(out_name)
                     if out_port is not None:
                         self.viewer.establish_connection(port.view, out_port.view)
+                for pipe in port.view.connected_pipes:  # a pipe takes its data type's colour
+                    out = pipe.output_port
+                    want = (*tuple(out.color)[:3], 255) if out is not None else None
+                    if want is not None and tuple(pipe.color) != want:
+                        pipe.color = want
+                        pipe.reset()
                 port.view.update()
 
     # -- status marks ----------------------------------------------------------------------

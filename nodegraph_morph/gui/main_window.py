@@ -420,11 +420,14 @@ class MainWindow(QtWidgets.QMainWindow):
         if result.error:
             self.status_label.setText(f"<font color='#ff6655'>{result.error}</font>")
         elif result.vertices is not None:
-            self.status_label.setText(
-                f"display: {name}   {len(result.vertices)} vertices   frame {result.frame:g}")
+            self._set_status_text(f"display: {name}   {len(result.vertices)} vertices")
         self.status_label.setToolTip(result.stats)
         if self.viewport is not None:
             self.viewport.show_result(result)
+
+    def _set_status_text(self, text: str) -> None:
+        if self.status_label.text() != text:  # no repaint of the status bar per frame
+            self.status_label.setText(text)
 
     def _check_link(self, link: Link) -> str | None:
         try:

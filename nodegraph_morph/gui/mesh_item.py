@@ -190,6 +190,7 @@ class MeshItem(BufferedItem):
         self.surface_color = BASE_COLOR
         self.wire_color = (0.80, 0.83, 0.88, 1.0)
         self.point_size = 3.0
+        self.cull_closed = True  # skip faces that never show on closed meshes
 
     # -- data -------------------------------------------------------------------------
     def set_mesh(self, topology: Topology, vertices: np.ndarray,
@@ -248,14 +249,20 @@ class MeshItem(BufferedItem):
         if self.mode == "points":
             GL.glPointSize(self.point_size)
             GL.glDrawArrays(GL.GL_POINTS, 0, len(self.vertices))
-        else:
-            buffer, primitive, count = (
-                ("edges", GL.GL_LINES, topo.edges.size) if self.mode == "wireframe"
-                else ("faces", GL.GL_TRIANGLES, topo.faces.size)
-            )
-            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, res.buffers[buffer])
-            GL.glDrawElements(primitive, count, GL.GL_UNSIGNED_INT, None)
+        elif self.mode == "wireframe":
+            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, res.buffers["edges"])
+            GL.glDrawElements(GL.GL_LINES, topo.edges.size, GL.GL_UNSIGNED_INT, None)
             GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, 0)
+        else:
+            cull = topo.cull if self.cull_closed else None
+            if cull is not None:  # about half the triangles never reach the rasteriser
+                GL.glEnable(GL.GL_CULL_FACE)
+                GL.glCullFace(GL.GL_BACK if cull == "back" else GL.GL_FRONT)
+            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, res.buffers["faces"])
+            GL.glDrawElements(GL.GL_TRIANGLES, topo.faces.size, GL.GL_UNSIGNED_INT, None)
+            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, 0)
+            if cull is not None:
+                GL.glDisable(GL.GL_CULL_FACE)
         for index in enabled:
             GL.glDisableVertexAttribArray(index)
 

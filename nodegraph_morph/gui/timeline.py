@@ -19,6 +19,9 @@ from PySide6.QtCore import Signal
 
 __all__ = ["Timeline"]
 
+#: The timing readout changes at most this often.
+READOUT_SECONDS = 0.25
+
 
 class Timeline(QtWidgets.QWidget):
     """Signals:
@@ -185,6 +188,9 @@ class Timeline(QtWidgets.QWidget):
             self._draw_ms = draw_ms
             self._shown_times.append(now)
             self._shown_times = [t for t in self._shown_times if now - t < 1.0]
+        if now - getattr(self, "_readout_time", 0.0) < READOUT_SECONDS:
+            return  # readable, and no text repaint on every frame
+        self._readout_time = now
         eval_ms, draw_ms = getattr(self, "_eval_ms", 0.0), getattr(self, "_draw_ms", 0.0)
         text = f"eval {eval_ms:6.1f} ms  draw {draw_ms:5.1f} ms"
         if self.playing and len(self._shown_times) > 1:

@@ -58,11 +58,16 @@ class LegendWidget(QtWidgets.QWidget):
         self.hide()
 
     def set_legend(self, legend: Legend | None) -> None:
+        if legend == self.legend:
+            return  # no repaint over the GL view for an unchanged legend
         self.legend = legend
         self.setVisible(legend is not None)
         if legend is not None:
             rows = len(legend.entries) + (2 if legend.ramp else 0) + 1
             self.resize(190, 12 + 18 * rows)
+            parent = self.parentWidget()
+            if parent is not None:
+                self.move(parent.width() - self.width() - 10, 10)
         self.update()
 
     def paintEvent(self, event: QtGui.QPaintEvent) -> None:  # noqa: N802
@@ -110,7 +115,7 @@ class Viewport(gl.GLViewWidget):
         mesh_item: the drawn mesh.
         document: the open document, for tools that edit params (set by the window).
         last_draw_ms: CPU + GPU time of the last paint (``glFinish`` included).
-        frames_drawn: paints so far.
+        frames_drawn: paints so far; painted_serial: serial of the result last painted.
 
     Signals:
         drawn(float): a paint finished, with its time in milliseconds.
@@ -134,6 +139,7 @@ class Viewport(gl.GLViewWidget):
         self.document: Any = None
         self.last_draw_ms = 0.0
         self.frames_drawn = 0
+        self.painted_serial = -1
         self.measure_gpu = True
         self.result: EvalResult | None = None
         self._tool: ViewportTool | None = None
@@ -165,7 +171,8 @@ class Viewport(gl.GLViewWidget):
 
     def _place_overlays(self) -> None:
         self.legend.move(self.width() - self.legend.width() - 10, 10)
-        self.message.setMaximumWidth(max(self.width() - 20, 50))
+        text_width = self.message.fontMetrics().horizontalAdvance(self.message.text()) + 16
+        self.message.setFixedWidth(max(min(text_width, self.width() - 20, 640), 50))
         self.message.adjustSize()
         self.message.move(10, self.height() - self.message.height() - 10)
 
@@ -201,7 +208,6 @@ class Viewport(gl.GLViewWidget):
             self.set_message(result.error)
         if self._tool is not None:
             self._tool.mesh_changed(result)
-        self._place_overlays()
         self.update()
 
     def show_nothing(self, message: str) -> None:
@@ -213,6 +219,8 @@ class Viewport(gl.GLViewWidget):
         self.set_message(message)
 
     def set_message(self, text: str | None) -> None:
+        if (text or "") == (self.message.text() if self.message.isVisible() else ""):
+            return
         if text:
             self.message.setText(text)
             self.message.show()
@@ -302,6 +310,8 @@ class Viewport(gl.GLViewWidget):
             GL.glFinish()
         self.last_draw_ms = (time.perf_counter() - t0) * 1e3
         self.frames_drawn += 1
+        if self.result is not None:
+            self.painted_serial = self.result.serial
         self.drawn.emit(self.last_draw_ms)
 
     def grab_image(self) -> np.ndarray:

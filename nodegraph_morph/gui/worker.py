@@ -62,6 +62,9 @@ class Topology:
         faces: (F, 3) uint32 triangle indices.
         edges: (E, 2) uint32 unique edges (for the wireframe).
         incidence: (V, F) sparse vertex-face incidence (sums face normals to vertices).
+        cull: which faces never show, for a closed, consistently oriented mesh:
+            ``"back"`` (faces wind counter-clockwise seen from outside), ``"front"``
+            (inside out), or ``None`` (open or inconsistent: draw both sides).
     """
 
     key: str
@@ -69,6 +72,8 @@ class Topology:
     faces: np.ndarray
     edges: np.ndarray
     incidence: sp.csr_matrix
+    cull: str | None = None
+    corners: tuple[np.ndarray, np.ndarray, np.ndarray] = ()
 
     @classmethod
     def of(cls, mesh: Mesh) -> Topology:
@@ -87,22 +92,54 @@ class Topology:
         )
         faces.flags.writeable = False
         edges.flags.writeable = False
-        return cls(mesh.topology_key, mesh.vertex_count, faces, edges, incidence)
+        corners = tuple(np.ascontiguousarray(f[:, i], dtype=np.intp) for i in range(3))
+        return cls(mesh.topology_key, mesh.vertex_count, faces, edges, incidence,
+                   _cull_side(mesh), corners)
 
     def vertex_normals(self, vertices: np.ndarray) -> np.ndarray:
         """(V, 3) float32 unit area-weighted normals for float32 positions (V, 3)."""
-        f = self.faces
-        if f.shape[0] == 0:
+        if self.faces.shape[0] == 0:
             out = np.zeros_like(vertices)
             out[:, 2] = 1.0
             return out
-        v0, v1, v2 = vertices[f[:, 0]], vertices[f[:, 1]], vertices[f[:, 2]]
-        face_n = np.cross(v1 - v0, v2 - v0)
+        # one coordinate at a time: 1-D gathers are several times faster than row gathers
+        c0, c1, c2 = self.corners
+        x, y, z = (np.ascontiguousarray(vertices[:, i]) for i in range(3))
+        ax, ay, az = x.take(c0), y.take(c0), z.take(c0)
+        ux, uy, uz = x.take(c1) - ax, y.take(c1) - ay, z.take(c1) - az
+        vx, vy, vz = x.take(c2) - ax, y.take(c2) - ay, z.take(c2) - az
+        face_n = np.empty((c0.size, 3), dtype=vertices.dtype)
+        np.subtract(uy * vz, uz * vy, out=face_n[:, 0])
+        np.subtract(uz * vx, ux * vz, out=face_n[:, 1])
+        np.subtract(ux * vy, uy * vx, out=face_n[:, 2])
         normals = np.asarray(self.incidence @ face_n, dtype=np.float32)
         length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
         length[length == 0] = 1.0
         normals /= length[:, None]
         return normals
+
+
+def _cull_side(mesh: Mesh) -> str | None:
+    """``"back"``/``"front"`` if every directed edge has exactly one reverse (closed and
+    consistently oriented) and the signed volume says which side is outside."""
+    f = mesh.faces
+    if f.shape[0] == 0:
+        return None
+    n = np.int64(mesh.vertex_count)
+    a = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
+    b = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    keys = np.sort(a * n + b)
+    if np.any(keys[1:] == keys[:-1]):
+        return None
+    reverse = b * n + a
+    pos = np.searchsorted(keys, reverse)
+    if np.any(pos >= keys.size) or np.any(keys[np.minimum(pos, keys.size - 1)] != reverse):
+        return None
+    v = mesh.vertices
+    volume = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum()
+    if volume == 0:
+        return None
+    return "back" if volume > 0 else "front"
 
 
 @dataclass
