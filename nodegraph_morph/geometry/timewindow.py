@@ -33,7 +33,7 @@ DENSE_FRACTION = 1 / 16
 
 
 def union_rows(parts: list[IndexArray], size: int) -> IndexArray:
-    """Sorted unique union of index arrays into ``range(size)``.
+    """Sorted unique union of index arrays into ``range(size)``, each sorted and unique.
 
     Sorts when the parts are small; uses an O(size) mask when they are large,
     which is faster than sorting a large concatenation.
@@ -41,10 +41,8 @@ def union_rows(parts: list[IndexArray], size: int) -> IndexArray:
     parts = [p for p in parts if p.size]
     if not parts:
         return np.zeros(0, dtype=np.int64)
-    if len(parts) == 1:
-        only = parts[0]
-        if only.size < 2 or bool(np.all(only[1:] > only[:-1])):
-            return only.astype(np.int64, copy=False)
+    if len(parts) == 1:  # each part is sorted and unique
+        return parts[0].astype(np.int64, copy=False)
     total = sum(p.size for p in parts)
     if total < DENSE_FRACTION * size:
         return np.unique(np.concatenate(parts)).astype(np.int64, copy=False)
@@ -121,7 +119,10 @@ class WindowIndex:
             entering = by_end[a:b]
         changed = union_rows([self.open, entering], self.size)
         if changed.size == self.size:  # everything: no gather needed
-            self.open = np.flatnonzero((self.start < frame) & (self.end > frame))
+            if starts[-1] < frame and ends[0] > frame:  # and every window stays open
+                self.open = changed
+            else:
+                self.open = np.flatnonzero((self.start < frame) & (self.end > frame))
         else:
             self.open = self._open_among(changed, frame)
         self.frame = frame

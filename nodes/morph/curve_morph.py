@@ -55,12 +55,13 @@ LINEAR = Easing()
 class _Block:
     """Evaluation state of one curve block: packed coefficients, tables, rows."""
 
-    __slots__ = ("block", "hi", "lo", "packed", "table")
+    __slots__ = ("all_rows", "block", "hi", "lo", "packed", "table")
 
     def __init__(self, block: CurveBlock, lo: int, samples: int | None) -> None:
         self.block = block
         self.lo = lo
         self.hi = lo + block.count
+        self.all_rows = np.arange(block.count, dtype=np.int64)
         prepared = splines.prepare(block.points, block.kind, **dict(block.shape))
         self.packed = pack(prepared.coefficients)
         self.table = None if samples is None else arc_tables(self.packed, samples)
@@ -232,10 +233,11 @@ class CurveMorph(NodeType):
         """Evaluate global curve rows (sorted, live) into the output buffer."""
         if rows.size == 0:
             return
-        cuts = np.searchsorted(rows, self.block_starts)
+        every = rows.size == self.vids.size
+        cuts = None if every else np.searchsorted(rows, self.block_starts)
         start, end = self.index.start, self.index.end
         for b, blk in enumerate(self.blocks):
-            local = rows[cuts[b]:cuts[b + 1]] - blk.lo
+            local = blk.all_rows if every else rows[cuts[b]:cuts[b + 1]] - blk.lo
             if local.size == 0:
                 continue
             evaluate_timed(blk.packed, local, blk.block.vertex_ids, start[blk.lo:blk.hi],
@@ -281,8 +283,11 @@ class CurveMorph(NodeType):
             if rows.size == self.live_rows.size and not timing_verts.size:
                 moved = self.covered_ids  # every live curve: every covered vertex
             else:
-                moved = union_rows([self.vids[rows], timing_verts], self.owner.size)
-            ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True))
+                moved = union_rows([np.sort(self.vids[rows]), timing_verts], self.owner.size)
+            if moved.size == self.owner.size:
+                ctx.set_changes("mesh", Changes.all())
+            else:
+                ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True))
         ctx.report_rows(int(rows.size))
 
     def _update_windows(self, timing: Timing | None, ctx: ComputeContext
