@@ -163,7 +163,8 @@ def run(quick: bool) -> None:
         seconds = _timed(lambda: ngm.bake(graph, span, root / "l.npz", scheduler="local",
                                           workers=2))
         _line("--dask --workers 2, npz, start-up included", frames, seconds, serial["npz"])
-        same = all((root / f"s.{ext}").read_bytes() == (root / f"{k}.{ext}").read_bytes()
-                   for _, ext in outputs for k in ("w", "d", "f"))
-        same = same and (root / "s.npz").read_bytes() == (root / "l.npz").read_bytes()
-        print(f"every parallel output identical to the serial bake: {same}", flush=True)
+        pairs = [(f"s.{ext}", f"{k}.{ext}") for _, ext in outputs for k in ("w", "d", "f")]
+        pairs.append(("s.npz", "l.npz"))
+        differ = [b for a, b in pairs if (root / a).read_bytes() != (root / b).read_bytes()]
+        print(f"every parallel output identical to the serial bake: {not differ}"
+              + (f" (differ: {', '.join(differ)})" if differ else ""), flush=True)

@@ -89,6 +89,7 @@ class BakeJob:
         color: attribute the writer colours by (``samples``).
         what: the output format, for messages.
         shipped: input files sent as bytes.
+        versions: software versions of the client (checked by each worker).
         spill_dir: a directory of the calling process's machine where workers leave
             their points (``samples``) as ``.npy`` files instead of returning them.
     """
@@ -106,6 +107,25 @@ class BakeJob:
     what: str = ""
     shipped: tuple[ShippedFile, ...] = field(default=(), repr=False)
     spill_dir: str | None = None
+    versions: tuple[tuple[str, str], ...] = field(default_factory=lambda: software_versions())
+
+
+def software_versions() -> tuple[tuple[str, str], ...]:
+    """The versions a worker must share with the client for the same bytes."""
+    import nodegraph_morph
+
+    return (("nodegraph-morph", nodegraph_morph.__version__), ("numpy", np.__version__))
+
+
+def check_versions(job: BakeJob) -> None:
+    """:class:`BakeError` if this worker runs other versions than the client that sent ``job``."""
+    mine = dict(software_versions())
+    for name, version in job.versions:
+        if mine.get(name) != version:
+            raise BakeError(
+                f"this worker runs {name} {mine.get(name)}, the client {version}: install the "
+                "same version on every worker"
+            )
 
 
 @dataclass(frozen=True)
@@ -246,6 +266,7 @@ def run_chunk(job: BakeJob, chunk: Chunk, *, on_frame: Callable[[int], None] | N
               should_stop: Callable[[], bool] | None = None) -> ChunkResult:
     """Load the job's graph and evaluate one chunk of its frames (in a worker)."""
     t0 = time.perf_counter()
+    check_versions(job)
     frames = list(job.frames)
     with tempfile.TemporaryDirectory(prefix="nodegraph-morph-bake-") as scratch:
         graph = load_job_graph(job, Path(scratch) if job.shipped else None)

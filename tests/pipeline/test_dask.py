@@ -78,6 +78,15 @@ def test_shipped_inputs_need_no_shared_file_system(example: Path, tmp_path: Path
     assert np.array_equal(result.samples.points[1], graph.evaluate("morph", frame=2).vertices)
 
 
+def test_a_worker_with_other_software_versions_refuses_the_job(example: Path):
+    job = BakeJob(graph_text=example.read_text(), base_dir=str(example.parent), source="x",
+                  node="morph", port="mesh", frames=(1.0,), output="samples",
+                  versions=(("nodegraph-morph", "0.0.1"),))
+    with pytest.raises(ngm.BakeError, match=r"this worker runs nodegraph-morph \S+, the "
+                                            r"client 0.0.1: install the same version"):
+        run_chunk(job, Chunk(0, 0, 1))
+
+
 @pytest.fixture(scope="module")
 def threaded_client():
     """Two in-process (threaded) workers: they see this process's test node types."""
