@@ -8,6 +8,11 @@ on the undo stack. If the engine refused it, nothing is pushed, :attr:`refused`
 carries the reason (shown in the status bar) and :attr:`changed` is emitted
 anyway so views that already moved (a pipe dragged on the canvas) snap back.
 
+A param edit that may merge (a slider drag) never waits for the evaluation
+thread: if the worker holds ``graph.lock``, the edit is kept (a newer value of
+the same param replaces it) and applied the moment the lock is free; any other
+edit, undo, redo or save applies it first, so the undo order is kept.
+
 Unsaved changes are tracked with ``graph.revision``: the document is modified
 when the revision differs from the one last saved or loaded, or undo/redo
 brought the stack back to its clean index.
@@ -22,7 +27,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import QObject, Signal
+from PySide6.QtCore import QObject, QTimer, Signal
 from PySide6.QtGui import QUndoStack
 
 from nodegraph_morph import registry
@@ -64,6 +69,10 @@ class Document(QObject):
         self._merge_serial = 0
         self.last_error: str | None = None
         self.undo_stack.cleanChanged.connect(self._on_clean_changed)
+        self._deferred: tuple[str, dict[str, Any], Any] | None = None
+        self._retry = QTimer(self)
+        self._retry.setInterval(2)
+        self._retry.timeout.connect(self._try_flush)
 
     # -- state -----------------------------------------------------------------------------
     @property
@@ -76,6 +85,7 @@ class Document(QObject):
 
     def replace(self, graph: Graph, path: str | Path | None, *, modified: bool = False) -> None:
         """Edit another graph (after new, open or recover); the undo history is cleared."""
+        self.flush()
         self.undo_stack.clear()
         self.graph = graph
         self.path = Path(path) if path is not None else None
@@ -88,6 +98,7 @@ class Document(QObject):
 
     def mark_saved(self, path: str | Path | None = None) -> None:
         """Record that the graph was written (to ``path`` if given)."""
+        self.flush()
         if path is not None:
             self.path = Path(path)
             self.path_changed.emit(self.path)
@@ -109,6 +120,7 @@ class Document(QObject):
     # -- executing commands ----------------------------------------------------------------
     def execute(self, command: cmd.EngineCommand) -> bool:
         """Apply ``command`` to the engine; push it if accepted. Return whether it was."""
+        self.flush()
         command.on_done = self._command_done
         command.on_error = self._command_failed
         try:
@@ -146,10 +158,36 @@ class Document(QObject):
             return None
 
     def undo(self) -> None:
+        self.flush()
         self.undo_stack.undo()
 
     def redo(self) -> None:
+        self.flush()
         self.undo_stack.redo()
+
+    # -- param edits that must not wait for an evaluation -------------------------------------
+    @property
+    def has_deferred_edit(self) -> bool:
+        return self._deferred is not None
+
+    def flush(self) -> None:
+        """Apply a deferred param edit now (waiting for the evaluation in progress)."""
+        deferred, self._deferred = self._deferred, None
+        self._retry.stop()
+        if deferred is not None:
+            node_id, values, key = deferred
+            if self.graph.has_node(node_id):
+                self.execute(cmd.SetParams(self.graph, node_id, values, merge_key=key))
+
+    def _try_flush(self) -> None:
+        if self._deferred is None:
+            self._retry.stop()
+            return
+        if self.graph.lock.acquire(blocking=False):
+            try:
+                self.flush()
+            finally:
+                self.graph.lock.release()
 
     def break_merge(self) -> None:
         """End the current run of merging param edits (a slider was released)."""
@@ -265,9 +303,21 @@ class Document(QObject):
             return False
         from nodegraph_morph.params import values_equal
 
-        if all(values_equal(checked[k], node.params[k]) for k in values):
+        if all(values_equal(checked[k], node.params[k]) for k in values) and (
+            self._deferred is None or self._deferred[0] != node.id
+        ):
             return False
         key = (node.id, tuple(sorted(values)), self._merge_serial) if merge else None
+        if key is not None and not self.graph.lock.acquire(blocking=False):
+            # The evaluation thread holds the graph: keep the UI responsive, apply the
+            # latest value of this drag as soon as the evaluation ends (latest wins).
+            if self._deferred is not None and self._deferred[2] != key:
+                self.flush()
+            self._deferred = (node.id, dict(values), key)
+            self._retry.start()
+            return True
+        if key is not None:
+            self.graph.lock.release()
         return self.execute(cmd.SetParams(self.graph, node.id, values, merge_key=key))
 
     def update_settings(self, **values: Any) -> bool:

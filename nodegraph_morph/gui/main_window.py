@@ -591,6 +591,7 @@ class MainWindow(QtWidgets.QMainWindow):
     # -- files -----------------------------------------------------------------------------
     def maybe_save(self) -> bool:
         """Ask about unsaved changes; ``False`` if the user cancelled."""
+        self.document.flush()
         if not self.document.modified:
             return True
         answer = self.prompts.unsaved_changes(self.document.title)
@@ -669,6 +670,7 @@ class MainWindow(QtWidgets.QMainWindow):
         return self._save_to(Path(path))
 
     def _save_to(self, path: Path) -> bool:
+        self.document.flush()
         previous = self.document.path
         try:
             save(self.document.graph, path)

@@ -123,3 +123,33 @@ def test_the_threaded_window_shows_results_and_error_marks(make_window, qtbot):
     qtbot.waitUntil(lambda: window.last_result is not None and window.last_result.error is None
                     and window.last_result.vertices is not None, timeout=3000)
     assert window.canvas.node_flags(f)["error"] == ""
+
+
+def test_a_slider_drag_never_waits_for_a_slow_evaluation(make_window, qtbot):
+    window = make_window(use_gl=False, threaded=True)
+    doc = window.document
+    g = doc.add_node("guitest.Grid", name="grid")
+    s = doc.add_node("guitest.Scale", name="scale")
+    slow = doc.add_node("guitest.Slow", name="slow", ms=600.0)
+    doc.connect(g, "mesh", s, "mesh")
+    doc.connect(s, "mesh", slow, "mesh")
+    doc.set_display(slow)
+    qtbot.waitUntil(lambda: window.worker.idle, timeout=5000)
+    window.timeline.set_frame(5.0, emit=True)    # the slow node evaluates this frame
+    qtbot.waitUntil(lambda: window.worker._busy, timeout=3000)
+    depth = doc.undo_stack.count()
+    slowest = 0.0
+    for value in np.linspace(1.1, 2.0, 10):
+        t0 = time.perf_counter()
+        assert doc.set_param(s, "factor", float(value))
+        slowest = max(slowest, time.perf_counter() - t0)
+    assert slowest < 0.1                       # not the 600 ms of the evaluation
+    assert doc.has_deferred_edit
+    qtbot.waitUntil(lambda: not doc.has_deferred_edit, timeout=5000)
+    assert doc.graph.node(s).params["factor"] == 2.0
+    assert doc.undo_stack.count() == depth + 1  # the drag is one undo step
+    doc.break_merge()                            # the slider was released
+    doc.set_param(s, "factor", 3.0)
+    doc.flush()
+    doc.undo()
+    assert doc.graph.node(s).params["factor"] == 2.0
