@@ -378,6 +378,14 @@ def evaluate_timed(
     idx = np.ascontiguousarray(rows, dtype=np.int64)
     if idx.size == 0:
         return
+    n_curves = coefficients.shape[1]
+    if idx.min() < 0 or idx.max() >= n_curves:  # the compiled kernel does not check
+        raise IndexError(f"curve rows out of range for {n_curves} curves")
+    if vertex_ids.shape[0] != n_curves or start.shape[0] != n_curves or (
+            end.shape[0] != n_curves):
+        raise ValueError("vertex_ids, start and end must have one entry per curve")
+    if table is not None and table.shape[0] != n_curves:
+        raise ValueError("the arc-length table must have one row per curve")
     code, power, breaks, coeffs = easing
     if numba_enabled():
         use_table = table is not None

@@ -112,11 +112,11 @@ class WindowIndex:
         if frame > previous:  # forward: open at lo, plus lo <= start <= hi
             a = np.searchsorted(starts, lo, side="left")
             b = np.searchsorted(starts, hi, side="right")
-            entering = by_start[a:b]
+            entering = np.sort(by_start[a:b])
         else:  # backward: open at hi, plus lo <= end <= hi
             a = np.searchsorted(ends, lo, side="left")
             b = np.searchsorted(ends, hi, side="right")
-            entering = by_end[a:b]
+            entering = np.sort(by_end[a:b])
         changed = union_rows([self.open, entering], self.size)
         if changed.size == self.size:  # everything: no gather needed
             if starts[-1] < frame and ends[0] > frame:  # and every window stays open

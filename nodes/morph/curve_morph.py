@@ -161,6 +161,9 @@ class CurveMorph(NodeType):
         n = source.vertex_count
         vids = (np.concatenate([b.block.vertex_ids for b in self.blocks]).astype(np.int64)
                 if self.blocks else np.zeros(0, np.int64))
+        if vids.size and (vids.min() < 0 or vids.max() >= n):
+            raise ValueError(f"input 'curves': a curve moves vertex {int(vids.max())}, the "
+                             f"source mesh has {n} vertices")
         self.vids = vids
         self.owner = np.full(n, -1, dtype=np.int64)
         self.owner[vids] = np.arange(g)
