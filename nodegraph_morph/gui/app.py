@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
+import traceback
 from pathlib import Path
 
 from PySide6 import QtCore, QtGui, QtWidgets
@@ -43,12 +45,27 @@ def create_application(argv: list[str] | None = None) -> QtWidgets.QApplication:
     return app
 
 
+def _report_uncaught_errors(window) -> None:
+    """An exception escaping a Qt slot (a bug) is printed and shown; the editor goes on."""
+
+    def hook(kind, value, tb) -> None:
+        traceback.print_exception(kind, value, tb)
+        if issubclass(kind, KeyboardInterrupt):
+            QtWidgets.QApplication.quit()
+            return
+        with contextlib.suppress(RuntimeError):  # the window may be gone
+            window.show_refusal(f"internal error: {kind.__name__}: {value} (see the console)")
+
+    sys.excepthook = hook
+
+
 def run_editor(path: str | os.PathLike[str] | None = None) -> int:
     """Open the editor window (on ``path`` if given) and run until it closes; the exit code."""
     app = create_application()
     from nodegraph_morph.gui.main_window import MainWindow
 
     window = MainWindow()
+    _report_uncaught_errors(window)
     if path is not None:
         if not Path(path).is_file():
             window.show_refusal(f"no such file: {path}")
