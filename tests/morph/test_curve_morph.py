@@ -223,3 +223,23 @@ def test_ends_are_bitwise_through_a_group_edit_even_for_signed_zeros():
     assert np.signbit(g.evaluate(src).vertices[0, 1])
     assert g.evaluate(morph, frame=1.0).vertices.tobytes() == v.tobytes()
     assert g.evaluate(morph, frame=25.0).vertices.tobytes() == bent(v).tobytes()
+
+
+@pytest.mark.parametrize("frames", [(0.5, 30.0), (30.0, 0.5), (0.5, 12.3, 12.4, 2.0)])
+def test_frame_steps_over_many_short_windows_in_several_blocks_equal_a_fresh_evaluation(frames):
+    g, n = morph_graph(frames=(1.0, 25.0))
+    g.set_params(n["base"], vertices="indices", indices=np.arange(0, 120, 2))
+    odd = g.add_node("morph.BaseCurves", name="odd", vertices="indices",
+                     indices=np.arange(1, 120, 2), intermediate=0)
+    g.connect(n["src"], "mesh", odd, "source")
+    g.connect(n["dst"], "mesh", odd, "target")
+    g.connect(odd, "curves", n["morph"], "curves")
+    rng = np.random.default_rng(7)
+    tm = g.add_node("morph.TimingMap", name="tm", source="painted", painted=rng.random(120),
+                    spread=20.0, duration=0.5)
+    g.connect(n["src"], "mesh", tm, "mesh")
+    g.connect(tm, "timing", n["morph"], "timing")
+    for f in frames:
+        out = g.evaluate(n["morph"], frame=f)
+    fresh = ngm.fileformat.loads(ngm.fileformat.dumps(g)).evaluate("morph", frame=frames[-1])
+    assert np.array_equal(out.vertices, fresh.vertices)

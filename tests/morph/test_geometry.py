@@ -102,6 +102,7 @@ class TestWindows:
         previous = frames[0]
         for frame in frames[1:]:
             changed = index.step(frame)
+            assert np.all(np.diff(changed) > 0)  # sorted and unique
             moved = normalised_time(frame, start, end) != normalised_time(previous, start, end)
             assert set(np.flatnonzero(moved)) <= set(changed.tolist())
             # ... and nothing strictly before its start or past its end (ties may come).
