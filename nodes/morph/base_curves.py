@@ -90,8 +90,11 @@ def target_ids(vertex_ids: np.ndarray, remap: np.ndarray, vertex_count: int) -> 
 class BaseCurves(NodeType):
     """One editable curve per vertex, from the source to the target position.
 
-    The curves keep their shape in chord coordinates (see the module docs), so
-    swapping or editing a base shape carries them along. One per-curve edit
+    Intermediate point k = p0 + k/(K+1) (p1 - p0) + scale (a e1 + b e2 + g e3):
+    (a, b, g) = profile[k] + the curve's edit, in the chord frame (e1 along the
+    chord, e3 = 'up' seen from the chord, e2 = e3 x e1); scale = the chord
+    length (offset_units = chord) or 1 (absolute). So swapping or editing a
+    base shape carries every curve's shape along, and one per-curve edit
     recomputes one curve.
     """
 
