@@ -243,3 +243,17 @@ def test_frame_steps_over_many_short_windows_in_several_blocks_equal_a_fresh_eva
         out = g.evaluate(n["morph"], frame=f)
     fresh = ngm.fileformat.loads(ngm.fileformat.dumps(g)).evaluate("morph", frame=frames[-1])
     assert np.array_equal(out.vertices, fresh.vertices)
+
+
+def test_bad_input_is_named_and_the_graph_recovers_once_it_is_fixed():
+    g, n = timed_graph()
+    good = g.evaluate(n["morph"], frame=9.0).vertices.copy()
+    g.set_param(n["tm"], "source", "painted")
+    g.set_param(n["tm"], "painted", np.zeros(7))
+    with pytest.raises(ngm.NodeComputeError, match="'painted' has 7 values, the mesh has 120"):
+        g.evaluate(n["morph"], frame=9.0)
+    g.set_params(n["tm"], source="gradient", painted=np.zeros(0))
+    assert np.array_equal(g.evaluate(n["morph"], frame=9.0).vertices, good)
+    g.set_params(n["base"], vertices="indices", indices=[3, 500])
+    with pytest.raises(ngm.NodeComputeError, match="index 500 is out of range"):
+        g.evaluate(n["morph"], frame=9.0)
