@@ -47,7 +47,7 @@ IndexArray = NDArray[np.int64]
 
 NUMPY_CHUNK = 1 << 16
 
-__all__ = ["arc_tables", "evaluate_timed", "pack", "table_size"]
+__all__ = ["arc_tables", "evaluate_timed", "pack", "refresh", "table_size"]
 
 
 def pack(
@@ -135,6 +135,40 @@ def _tables_kernel(coefficients, rows, out):  # pragma: no cover - compiled
             for j in range(1, last):
                 out[m, j] = j / last
         out[m, last] = 1.0
+
+
+@jit
+def _refresh_kernel(coefficients, rows, packed, table, use_table):  # pragma: no cover
+    n_segments = packed.shape[0]
+    for r in range(rows.shape[0]):
+        m = rows[r]
+        for i in range(n_segments):
+            for q in range(4):
+                for k in range(3):
+                    packed[i, m, q, k] = coefficients[r, i, q, k]
+    if use_table:
+        _tables_kernel(packed, rows, table)
+
+
+def refresh(
+    coefficients: FloatArray, rows: IndexArray, packed: FloatArray,
+    table: NDArray[np.floating] | None,
+) -> None:
+    """Write prepared coefficients (R, segments, 4, 3) of curves ``rows`` (R,) into
+    ``packed`` and rebuild their arc-length table rows (when ``table`` is given)."""
+    idx = np.ascontiguousarray(rows, dtype=np.int64)
+    if idx.size == 0:
+        return
+    if idx.min() < 0 or idx.max() >= packed.shape[1] or coefficients.shape[0] != idx.size:
+        raise IndexError("refresh: rows out of range or not one per coefficient row")
+    if numba_enabled():
+        _refresh_kernel(np.ascontiguousarray(coefficients), idx, packed,
+                        table if table is not None else np.zeros((1, 2), np.float32),
+                        table is not None)
+        return
+    pack(coefficients, idx, packed)
+    if table is not None:
+        arc_tables(packed, (table.shape[1] - 1) // packed.shape[0], idx, table)
 
 
 @jit

@@ -41,7 +41,7 @@ import numpy as np
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.geometry import splines
 from nodegraph_morph.geometry.easing import Easing
-from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack
+from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack, refresh
 from nodegraph_morph.geometry.timewindow import WindowIndex, union_rows
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
@@ -69,11 +69,9 @@ class _Block:
     def refresh(self, local: np.ndarray, samples: int | None) -> None:
         """Re-prepare curves ``local`` (block rows) from the block's current points."""
         b = self.block
-        sel = as_slice(local)
-        prepared = splines.prepare(b.points[sel], b.kind, **dict(b.shape))
-        pack(prepared.coefficients, sel, self.packed)
-        if self.table is not None and samples is not None:
-            arc_tables(self.packed, samples, local, self.table)
+        prepared = splines.prepare(b.points[as_slice(local)], b.kind, **dict(b.shape))
+        refresh(prepared.coefficients, local, self.packed,
+                self.table if samples is not None else None)
 
 
 @register

@@ -207,3 +207,24 @@ class TestCurveFrames:
         point = np.zeros((4, 3))
         a, c, c2 = space_map(point, point, np.array([0.5]))
         assert np.all(np.isfinite(a))
+
+
+def test_refresh_writes_the_rows_pack_and_arc_tables_would_on_both_paths():
+    from nodegraph_morph.geometry.morph_eval import refresh
+
+    pts = _random_curves(50, 9)
+    coefficients = splines.prepare(pts, "catmull-rom", alpha=0.5).coefficients
+    expected_packed = pack(coefficients)
+    expected_table = arc_tables(expected_packed, 4)
+    rows = np.array([3, 4, 5, 20, 49])
+    for disabled in (False, True):
+        packed = np.zeros_like(expected_packed)
+        table = np.zeros_like(expected_table)
+        if disabled:
+            with numba_disabled():
+                refresh(coefficients[rows], rows, packed, table)
+        else:
+            refresh(coefficients[rows], rows, packed, table)
+        assert np.array_equal(packed[:, rows], expected_packed[:, rows])
+        assert np.allclose(table[rows], expected_table[rows], atol=1e-6)
+        assert not packed[:, 0].any()
