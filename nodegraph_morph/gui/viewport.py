@@ -107,6 +107,43 @@ class LegendWidget(QtWidgets.QWidget):
         p.end()
 
 
+class GpuTimer:
+    """Time the GPU work of each paint with ``GL_TIME_ELAPSED`` queries, read one frame
+    late so the UI thread never waits for the GPU (``None`` where unsupported)."""
+
+    def __init__(self) -> None:
+        self._context: Any = None
+        self._queries: list[int] = []
+        self._frame = 0
+        self.supported = True
+        self.last_ms: float | None = None
+
+    def begin(self) -> None:
+        if not self.supported:
+            return
+        ctx = QtGui.QOpenGLContext.currentContext()
+        try:
+            if ctx is not self._context:
+                self._context = ctx
+                self._queries = [int(q) for q in np.atleast_1d(GL.glGenQueries(2))]
+                self._frame = 0
+            previous = self._queries[(self._frame + 1) % 2]
+            if self._frame > 0 and GL.glGetQueryObjectiv(previous, GL.GL_QUERY_RESULT_AVAILABLE):
+                self.last_ms = GL.glGetQueryObjectui64v(previous, GL.GL_QUERY_RESULT) / 1e6
+            GL.glBeginQuery(GL.GL_TIME_ELAPSED, self._queries[self._frame % 2])
+        except Exception:  # no timer queries on this GL: CPU time only
+            self.supported = False
+
+    def end(self) -> None:
+        if not self.supported:
+            return
+        try:
+            GL.glEndQuery(GL.GL_TIME_ELAPSED)
+            self._frame += 1
+        except Exception:
+            self.supported = False
+
+
 class Viewport(gl.GLViewWidget):
     """The 3D view. See the module docstring for navigation.
 
@@ -114,7 +151,9 @@ class Viewport(gl.GLViewWidget):
         camera: the :class:`Camera` (``camera.view()`` is the sketch ``view`` dict).
         mesh_item: the drawn mesh.
         document: the open document, for tools that edit params (set by the window).
-        last_draw_ms: CPU + GPU time of the last paint (``glFinish`` included).
+        last_draw_ms: time of a paint: the GPU time of the frame before (timer queries,
+            no stall) or the CPU time, whichever is longer; with ``measure_gpu`` the
+            paint ends with ``glFinish`` and this is its whole wall time.
         frames_drawn: paints so far; painted_serial: serial of the result last painted.
 
     Signals:
@@ -140,7 +179,8 @@ class Viewport(gl.GLViewWidget):
         self.last_draw_ms = 0.0
         self.frames_drawn = 0
         self.painted_serial = -1
-        self.measure_gpu = True
+        self.measure_gpu = False
+        self.gpu_timer = GpuTimer()
         self.result: EvalResult | None = None
         self._tool: ViewportTool | None = None
         self._nav: str | None = None
@@ -299,7 +339,9 @@ class Viewport(gl.GLViewWidget):
     # -- painting --------------------------------------------------------------------------
     def paintGL(self) -> None:  # noqa: N802
         t0 = time.perf_counter()
+        self.gpu_timer.begin()
         super().paintGL()
+        self.gpu_timer.end()
         if self._tool is not None:
             painter = QtGui.QPainter(self)
             try:
@@ -308,7 +350,9 @@ class Viewport(gl.GLViewWidget):
                 painter.end()
         if self.measure_gpu:
             GL.glFinish()
-        self.last_draw_ms = (time.perf_counter() - t0) * 1e3
+        cpu_ms = (time.perf_counter() - t0) * 1e3
+        gpu_ms = self.gpu_timer.last_ms
+        self.last_draw_ms = cpu_ms if self.measure_gpu or gpu_ms is None else max(cpu_ms, gpu_ms)
         self.frames_drawn += 1
         if self.result is not None:
             self.painted_serial = self.result.serial
