@@ -188,26 +188,34 @@ class Group(NodeType):
                     n_ctrl: int) -> np.ndarray:
         """Sum of member i's centroid points, from cached per-chunk sums.
 
-        Only the chunks of ``CHUNK`` curves that hold changed ``rows`` are
-        re-summed (all when ``rows`` is None), so an incremental update gives
-        bitwise the same sum as a full one.
+        Only the chunks of ``CHUNK`` curves between the first and the last
+        changed row are re-summed (all when ``rows`` is None); every chunk is
+        always summed the same way (``np.add.reduceat`` from a chunk boundary),
+        so an incremental update gives bitwise the sum of a full one.
         """
         cache = self.chunk_sums[i]
         total = np.zeros((n_ctrl, 3))
         for b, block in enumerate(member.blocks):
             count = block.count
             n_chunks = -(-count // CHUNK)
+            if n_chunks == 0:
+                continue
             if cache[b] is None or rows is None:
                 cache[b] = np.zeros((n_chunks, n_ctrl, 3))
-                touched = range(n_chunks)
+                first, last = 0, n_chunks - 1
             else:
-                lo, hi = int(member.offsets[b]), int(member.offsets[b + 1])
-                local = rows[(rows >= lo) & (rows < hi)] - lo
-                touched = np.unique(local // CHUNK).tolist()
-            for c in touched:
-                part = self._block_points(block, slice(c * CHUNK, (c + 1) * CHUNK), mode, n_ctrl)
-                cache[b][c] = np.add.reduce(part, axis=0)
-            total += np.add.reduce(cache[b], axis=0) if n_chunks else 0.0
+                lo, hi = np.searchsorted(rows, member.offsets[b:b + 2])
+                if lo == hi:
+                    total += np.add.reduce(cache[b], axis=0)
+                    continue
+                first = int(rows[lo] - member.offsets[b]) // CHUNK
+                last = int(rows[hi - 1] - member.offsets[b]) // CHUNK
+            span = slice(first * CHUNK, min((last + 1) * CHUNK, count))
+            part = self._block_points(block, span, mode, n_ctrl).reshape(-1, n_ctrl * 3)
+            starts = np.arange(0, part.shape[0], CHUNK)
+            cache[b][first:last + 1] = np.add.reduceat(part, starts, axis=0).reshape(
+                -1, n_ctrl, 3)
+            total += np.add.reduce(cache[b], axis=0)
         return total
 
     def _update_centroid(self, members: list[CurveSet], rows: list[np.ndarray], mode: str,
