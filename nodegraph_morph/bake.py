@@ -25,6 +25,10 @@ Example::
     ngm.bake("graphs/linear_morph.json", "1:24", "out/morph.usdc")
     ngm.bake(graph, "1:240", "cache.npz", workers=4, progress=print)
     ngm.bake(graph, "1:240", "frames/", format="ply", scheduler="tcp://farm:8786")
+
+``nodegraph_morph.bake`` is the function :func:`bake` (the package re-exports it
+under the module's name); import this module's other names with
+``from nodegraph_morph.bake import FrameRange, parse_frames, ...``.
 """
 
 from __future__ import annotations

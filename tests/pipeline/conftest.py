@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import shutil
 import sys
@@ -34,21 +33,6 @@ def example(tmp_path: Path, graphs_dir: Path, meshes_dir: Path) -> Path:
         shutil.copy(meshes_dir / name, tmp_path / "data" / "meshes" / name)
     shutil.copy(graphs_dir / "linear_morph.json", tmp_path / "graphs" / "linear_morph.json")
     return tmp_path / "graphs" / "linear_morph.json"
-
-
-def add_nodes(graph_file: Path, nodes: list[dict], output: str) -> Path:
-    """Append nodes fed by the morph (each record may name its 'input' node) to a graph file."""
-    doc = json.loads(graph_file.read_text())
-    previous = "morph"
-    for record in nodes:
-        record = dict(record)
-        src = record.pop("input", previous)
-        doc["nodes"].append({"position": [0.0, 0.0], "params": {}, **record})
-        doc["edges"].append({"from": [src, "mesh"], "to": [record["id"], "mesh"]})
-        previous = record["id"]
-    doc["settings"]["output"] = output
-    graph_file.write_text(json.dumps(doc, indent=1))
-    return graph_file
 
 
 @pytest.fixture(scope="session")

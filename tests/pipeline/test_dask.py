@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _pipelinegraphs import add_nodes
 from _pipelinenodes import Flaky
-from conftest import add_nodes
 
 import nodegraph_morph as ngm
 from nodegraph_morph.export.jobs import BakeJob, Chunk, run_chunk, ship_input_files

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import add_nodes
+from _pipelinegraphs import add_nodes
 from pxr import Usd, UsdGeom
 
 import nodegraph_morph as ngm

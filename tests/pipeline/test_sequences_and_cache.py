@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _pipelinegraphs import add_nodes
 from _pipelinenodes import Paint
-from conftest import add_nodes
 
 import nodegraph_morph as ngm
 from nodegraph_morph.export.pointcache import read_point_cache

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _pipelinegraphs import add_nodes
 from _pipelinenodes import Paint
-from conftest import add_nodes
 from pxr import Usd, UsdGeom
 
 import nodegraph_morph as ngm
