@@ -24,8 +24,8 @@ whose per-frame encoding runs in the workers.
 
 Each figure is frames per second and its ratio to the serial bake of the same
 output, measured in the same run (one run each: a bake is long). The serial
-bake of the point cache is also compared with a plain-numpy floor: the same
-frames evaluated once and written with ``np.save`` (no graph, no bake).
+bake of the point cache is also compared with plain numpy: the same frames
+evaluated into a list, stacked and written with ``np.save`` (no bake machinery).
 """
 
 from __future__ import annotations
@@ -111,7 +111,7 @@ def run(quick: bool) -> None:
         print(f"{'reading one input mesh (once per worker)':<52s} PLY {ply_s:.3f} s, "
               f"OBJ {obj_s:.3f} s", flush=True)
 
-        # plain-numpy floor: evaluate every frame once into an array, np.save it
+        # plain numpy: evaluate every frame into a list, stack it, np.save it
         g = ngm.load(graph)
         t0 = time.perf_counter()
         points = np.stack([g.evaluate("morph", frame=f, copy=False).vertices
@@ -119,7 +119,7 @@ def run(quick: bool) -> None:
         np.save(root / "floor.npy", points)
         floor = time.perf_counter() - t0
         del points, g
-        _line("numpy floor: evaluate + np.save (T, V, 3)", frames, floor, None)
+        _line("plain numpy: evaluate, np.stack, np.save (T, V, 3)", frames, floor, None)
 
         # Processes first: this process still has one thread, so workers are forked
         # (as from the CLI); a Dask client leaves threads behind.
@@ -129,8 +129,8 @@ def run(quick: bool) -> None:
             serial[ext] = _timed(lambda ext=ext: ngm.bake(graph, span, root / f"s.{ext}"))
             _line("serial", frames, serial[ext], serial[ext])
             if ext == "npz":
-                print(f"{'  (serial vs numpy floor)':<52s} x{serial[ext] / floor:5.2f} "
-                      "of the floor's time", flush=True)
+                print(f"{'  (serial bake vs plain numpy)':<52s} x{serial[ext] / floor:5.2f} "
+                      "of its time", flush=True)
             seconds = _timed(lambda ext=ext: ngm.bake(graph, span, root / f"w.{ext}",
                                                       workers=2))
             _line("--workers 2", frames, seconds, serial[ext])
