@@ -10,7 +10,7 @@ import nodegraph_morph as ngm
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.node import ComputeContext, NodeType, Output
 from nodegraph_morph.params import Param
-from nodegraph_morph.registry import register
+from nodegraph_morph.registry import register, unregister
 from nodegraph_morph.types import Mesh, Selection
 
 
@@ -35,7 +35,6 @@ def bent(vertices: np.ndarray, angle: float = 1.0) -> np.ndarray:
     return out
 
 
-@register
 class ArrayMesh(NodeType):
     """A mesh from array params; reports the rows whose position changed (tests only)."""
 
@@ -56,7 +55,6 @@ class ArrayMesh(NodeType):
         return {"mesh": Mesh(v, f)}
 
 
-@register
 class MaskSelection(NodeType):
     """A selection from a boolean array param (tests only)."""
 
@@ -66,6 +64,20 @@ class MaskSelection(NodeType):
 
     def compute(self, ctx: ComputeContext) -> dict[str, Any]:
         return {"selection": Selection(ctx.params["mask"])}
+
+
+TEST_TYPES = (ArrayMesh, MaskSelection)
+
+
+def register_types() -> None:
+    """Register the ``morphtest.*`` node types (for the duration of a test module)."""
+    for cls in TEST_TYPES:
+        register(cls)
+
+
+def unregister_types() -> None:
+    for cls in TEST_TYPES:
+        unregister(cls.type_name)
 
 
 def morph_graph(nx: int = 12, ny: int = 10, frames: tuple[float, float] = (1.0, 25.0)
