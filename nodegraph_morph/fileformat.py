@@ -154,7 +154,9 @@ def decode_array(obj: Any, path: str) -> np.ndarray:
     if not isinstance(payload, str):
         raise GraphFileError("array data must be a base64 string", path + ".zlib")
     dt = np.dtype(dtype)
-    expected = int(np.prod(shape, dtype=np.int64)) * dt.itemsize
+    expected = dt.itemsize
+    for s in shape:  # Python integers: no overflow on absurd shapes
+        expected *= s
     if expected > MAX_ARRAY_BYTES:
         raise GraphFileError("array is implausibly large", path + ".shape")
     try:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -31,40 +32,55 @@ READ_FORMATS = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 WRITE_FORMATS = (".obj", ".ply", ".glb", ".npz")
 
 
-def parse_obj(text: str, source: str = "<obj>") -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (V, 3) and fan-triangulated faces (F, 3) of OBJ text, in file order."""
-    v_rows: list[str] = []
-    f_rows: list[list[str]] = []
-    for line in text.splitlines():
-        if line.startswith("v "):
-            v_rows.append(line[2:])
-        elif line.startswith("f "):
-            f_rows.append(line[2:].split())
+_CORNER_TAIL = re.compile(r"/\S*")
+
+
+def _parse_numbers(rows: list[str], dtype: type, what: str, source: str) -> np.ndarray:
+    """All whitespace-separated numbers of ``rows``, flat; ``MeshFileError`` if one is not."""
     try:
-        vertices = np.array(
-            [row.split()[:3] for row in v_rows], dtype=np.float64
-        ).reshape(-1, 3)
+        return np.array(" ".join(rows).split(), dtype=dtype)
     except ValueError as exc:
-        raise MeshFileError(f"{source}: malformed 'v' record ({exc})") from None
-    if vertices.shape[0] != len(v_rows):
+        raise MeshFileError(f"{source}: malformed '{what}' record ({exc})") from None
+
+
+def parse_obj(text: str, source: str = "<obj>") -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and fan-triangulated faces (F, 3) of OBJ text, both in file order.
+
+    Polygon p with corners c0..c(k-1) becomes triangles (c0, cj, cj+1), j = 1..k-2,
+    in place; texture and normal indices are ignored; negative (relative)
+    indices count back from the end of the vertex list.
+    """
+    lines = text.splitlines()
+    v_rows = [line[2:] for line in lines if line.startswith(("v ", "v\t"))]
+    f_rows = [line[2:] for line in lines if line.startswith(("f ", "f\t"))]
+    v_counts = np.fromiter((len(r.split()) for r in v_rows), np.int64, len(v_rows))
+    if v_rows and v_counts.min() < 3:
         raise MeshFileError(f"{source}: a 'v' record has fewer than 3 coordinates")
+    values = _parse_numbers(v_rows, np.float64, "v", source)
+    if np.all(v_counts == 3):
+        vertices = values.reshape(-1, 3)
+    else:  # extra values per vertex (w, or colours): keep x, y, z
+        starts = np.concatenate([[0], np.cumsum(v_counts)[:-1]])
+        vertices = values[starts[:, None] + np.arange(3)]
     n = vertices.shape[0]
-    by_size: dict[int, list[list[int]]] = {}
-    for k, corners in enumerate(f_rows):
-        try:
-            idx = [int(c.split("/", 1)[0]) for c in corners]
-        except ValueError:
-            raise MeshFileError(f"{source}: malformed face record {k + 1}") from None
-        if len(idx) < 3:
-            raise MeshFileError(f"{source}: face {k + 1} has fewer than 3 corners")
-        by_size.setdefault(len(idx), []).append(idx)
-    tris = []
-    for size, polys in sorted(by_size.items()):
-        arr = np.asarray(polys, dtype=np.int64)
-        arr = np.where(arr < 0, arr + n, arr - 1)  # OBJ: 1-based, negative = relative
-        for j in range(1, size - 1):
-            tris.append(arr[:, [0, j, j + 1]])
-    faces = np.concatenate(tris) if tris else np.zeros((0, 3), np.int64)
+
+    corners_text = [_CORNER_TAIL.sub("", r) for r in f_rows] if "/" in text else f_rows
+    sizes = np.fromiter((len(r.split()) for r in corners_text), np.int64, len(corners_text))
+    if sizes.size and sizes.min() < 3:
+        bad = int(np.flatnonzero(sizes < 3)[0]) + 1
+        raise MeshFileError(f"{source}: face {bad} has fewer than 3 corners")
+    try:
+        flat = np.array(" ".join(corners_text).split(), dtype=np.int64)
+    except ValueError:
+        raise MeshFileError(f"{source}: malformed face record") from None
+    flat = np.where(flat < 0, flat + n, flat - 1)  # OBJ: 1-based, negative = from the end
+    tris_per_poly = sizes - 2
+    first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    poly = np.repeat(np.arange(sizes.size), tris_per_poly)
+    j = np.arange(poly.size) - np.repeat(np.cumsum(tris_per_poly) - tris_per_poly, tris_per_poly)
+    base = first[poly]
+    faces = np.column_stack([flat[base], flat[base + j + 1], flat[base + j + 2]]).astype(np.int64)
+    faces = faces.reshape(-1, 3)
     if faces.size and (faces.min() < 0 or faces.max() >= n):
         raise MeshFileError(f"{source}: a face refers to a vertex that does not exist")
     return vertices, faces

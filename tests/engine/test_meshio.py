@@ -31,8 +31,8 @@ def test_obj_keeps_file_order_and_duplicates(tmp_path: Path):
     p.write_text(DUPLICATES_OBJ)
     mesh = read_mesh(p)
     assert mesh.vertices.tolist() == [[0, 0, 0], [1, 0, 0], [0, 0, 0], [1, 0, 0], [0, 1, 0]]
-    # the quad is fan-triangulated; negative indices count from the end
-    assert mesh.faces.tolist() == [[0, 1, 4], [1, 4, 2], [1, 2, 3]]
+    # the quad is fan-triangulated in place; negative indices count from the end
+    assert mesh.faces.tolist() == [[1, 4, 2], [1, 2, 3], [0, 1, 4]]
 
 
 @pytest.mark.parametrize("ext", [".ply", ".off", ".glb", ".stl"])
