@@ -15,7 +15,7 @@ fi
 .venv/bin/python -m pip install -q -e '.[gui,pipeline,fast]'
 NGM=.venv/bin/nodegraph-morph
 
-default_graph=graphs/face_jaw_morph.json
+default_graph=graphs/ict_jaw_morph.json
 [ -f "$default_graph" ] || default_graph=graphs/linear_morph.json
 graph=${1:-$default_graph}
 

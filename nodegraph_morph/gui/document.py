@@ -146,7 +146,7 @@ class Document(QObject):
         self.changed.emit()
 
     def _command_failed(self, command: cmd.EngineCommand, exc: Exception) -> None:
-        self.last_error = f"{command.text()}: {exc}"
+        self.last_error = f"undo/redo failed: {command.text()}: {exc}"
         self.refused.emit(self.last_error)
 
     def _build(self, factory: Any, *args: Any) -> cmd.EngineCommand | None:
@@ -204,6 +204,7 @@ class Document(QObject):
         node if it has a mesh output (creating a second end node would otherwise leave
         no default output to show).
         """
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             node_type = registry.get(type_name)
             base = name or re.sub(r"[^A-Za-z0-9_.\-]", "_", node_type.display_name())
@@ -227,9 +228,11 @@ class Document(QObject):
 
     def add_records(self, records: list[NodeRecord], links: Iterable[Link] = (),
                     text: str | None = None) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         return self.execute(cmd.AddNodes(self.graph, records, links, text))
 
     def remove_nodes(self, ids: Iterable[str]) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         ids = list(ids)
         if not ids:
             return False
@@ -239,6 +242,7 @@ class Document(QObject):
     def connect(self, src: str, out_port: str, dst: str, in_port: str, *,
                 replace: bool = False) -> bool:
         """Connect two ports; with ``replace`` an occupied single input is freed first."""
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             link = Link(self.graph.node(src).id, out_port, self.graph.node(dst).id, in_port)
             drop: list[Link] = []
@@ -251,6 +255,7 @@ class Document(QObject):
         return self.change_links(drop, [link])
 
     def disconnect(self, src: str, out_port: str, dst: str, in_port: str) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             link = Link(self.graph.node(src).id, out_port, self.graph.node(dst).id, in_port)
         except NodegraphError as exc:
@@ -259,6 +264,7 @@ class Document(QObject):
         return self.change_links([link], [])
 
     def change_links(self, disconnect: Iterable[Link] = (), connect: Iterable[Link] = ()) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         command = self._build(cmd.ChangeLinks, list(disconnect), list(connect))
         if command is None:
             return False
@@ -267,6 +273,7 @@ class Document(QObject):
         return self.execute(command)
 
     def rename(self, node_id: str, new_name: str) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             if self.graph.node(node_id).name == new_name:
                 return False
@@ -277,6 +284,7 @@ class Document(QObject):
         return command is not None and self.execute(command)
 
     def move(self, positions: Mapping[str, tuple[float, float]]) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             moved = {
                 i: (float(p[0]), float(p[1])) for i, p in positions.items()
@@ -321,6 +329,7 @@ class Document(QObject):
         return self.execute(cmd.SetParams(self.graph, node.id, values, merge_key=key))
 
     def update_settings(self, **values: Any) -> bool:
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         current = self.graph.settings.to_dict()
         if all(k in current and current[k] == v for k, v in values.items()):
             return False
@@ -329,6 +338,7 @@ class Document(QObject):
 
     def set_display(self, node_id: str | None) -> bool:
         """Put the display flag on a node with a mesh output (``None`` clears it)."""
+        self.flush()  # commands snapshot the graph: apply a deferred edit first
         if node_id is not None and self.graph.has_node(node_id) and \
                 self.graph.node(node_id).id == cmd.display_id(self.graph):
             return False

@@ -9,6 +9,8 @@ worker's result goes to the viewport (mesh, colours, legend), to the canvas
 
 from __future__ import annotations
 
+import atexit
+import functools
 import os
 from pathlib import Path
 from typing import Any
@@ -104,6 +106,27 @@ class Prompts:
     def text(self, title: str, label: str, value: str) -> str | None:
         text, ok = QtWidgets.QInputDialog.getText(self.parent, title, label, text=value)
         return text if ok else None
+
+
+@functools.cache
+def _clear_clipboard_at_exit() -> None:
+    """Once per process: clear clipboard data this editor put there before Python exits.
+
+    The clipboard owns the QMimeData we give it; Qt deletes it from a static
+    destructor after the interpreter has finalised, and PySide6 then touches its
+    Python wrapper, which crashes the process on exit (seen with PySide6 6.12).
+    """
+
+    def clear() -> None:
+        app = QtGui.QGuiApplication.instance()
+        if app is None:
+            return
+        board = QtGui.QGuiApplication.clipboard()
+        data = board.mimeData()
+        if data is not None and data.hasFormat(clipboard.MIME_TYPE):
+            board.clear()
+
+    atexit.register(clear)
 
 
 class MainWindow(QtWidgets.QMainWindow):
@@ -448,6 +471,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.document.remove_nodes(self.canvas.selected_ids())
 
     def copy_selection(self) -> bool:
+        self.document.flush()
         ids = self.canvas.selected_ids()
         if not ids:
             return False
@@ -456,6 +480,7 @@ class MainWindow(QtWidgets.QMainWindow):
         mime.setData(clipboard.MIME_TYPE, text.encode("utf-8"))
         mime.setText(text)
         QtGui.QGuiApplication.clipboard().setMimeData(mime)
+        _clear_clipboard_at_exit()
         self._paste_count = 0
         return True
 
@@ -465,6 +490,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def paste(self, text: str | None = None) -> list[str]:
         """Paste nodes from the clipboard (or ``text``); return the new ids."""
+        self.document.flush()
         if text is None:
             mime = QtGui.QGuiApplication.clipboard().mimeData()
             if mime is not None and mime.hasFormat(clipboard.MIME_TYPE):
@@ -491,6 +517,7 @@ class MainWindow(QtWidgets.QMainWindow):
         return ids
 
     def duplicate_selection(self) -> list[str]:
+        self.document.flush()
         ids = self.canvas.selected_ids()
         if not ids:
             return []

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import random
 import string
+import threading
+import time
 
 import numpy as np
 from _drive import state
@@ -14,7 +17,7 @@ from nodegraph_morph.graph import Link
 
 ACTIONS = 3000
 MAX_NODES = 24
-SEED = 20240606
+SEED = int(os.environ.get("NODEGRAPH_MORPH_SOAK_SEED", "20240606"))  # to replay another run
 
 
 def _random_value(rng: random.Random, decl, current):
@@ -167,18 +170,27 @@ def test_thousands_of_random_canvas_actions_keep_canvas_and_engine_in_agreement(
     soak = Soak(window, random.Random(SEED))
     refusals = []
     window.document.refused.connect(refusals.append)
+    doc = window.document
     for i in range(ACTIONS):
+        depth = doc.undo_stack.index()
         name = soak.step()
-        differences = window.canvas.differences(window.document.graph)
+        differences = window.canvas.differences(doc.graph)
         assert differences == [], f"after action {i} ({name}): {differences[:3]}"
+        if i % 7 == 0 and doc.undo_stack.index() > depth and name not in ("undo", "redo"):
+            doc.flush()
+            after = state(doc.graph)   # every edit undoes and redoes exactly
+            doc.undo()
+            doc.redo()
+            assert state(doc.graph) == after, f"action {i} ({name}) does not redo exactly"
         if i % 50 == 0:
             QtCore.QCoreApplication.processEvents()  # deliver evaluation results (error marks)
     assert all(count > 50 for count in soak.counts.values()), soak.counts
     assert refusals, "some random edits must have been refused"
-    assert not [r for r in refusals if r.startswith(("undo", "redo", "internal"))]
+    assert not [r for r in refusals if r.startswith(("undo/redo failed", "internal"))], \
+        [r for r in refusals if r.startswith(("undo/redo failed", "internal"))][:3]
 
     # the whole history undoes to the empty graph and redoes to where it was
-    doc = window.document
+    doc.flush()
     final = state(doc.graph)
     while doc.undo_stack.canUndo():
         doc.undo()
@@ -190,3 +202,61 @@ def test_thousands_of_random_canvas_actions_keep_canvas_and_engine_in_agreement(
     qtbot.waitUntil(lambda: window.worker.idle, timeout=10000)
     QtCore.QCoreApplication.processEvents()
     assert all(isinstance(link, Link) for link in doc.graph.links)
+
+
+class BusyEvaluation:
+    """A thread that holds a lock for a few milliseconds on request, as an evaluation does."""
+
+    def __init__(self, lock, seconds: float = 0.004) -> None:
+        self.lock, self.seconds = lock, seconds
+        self._go, self._held, self._idle = threading.Event(), threading.Event(), threading.Event()
+        self._idle.set()
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def _run(self) -> None:
+        while True:
+            self._go.wait()
+            self._go.clear()
+            with self.lock:
+                self._held.set()
+                time.sleep(self.seconds)
+            self._held.clear()
+            self._idle.set()
+
+    def start(self) -> None:
+        """Return once the lock is held (it is released by itself shortly after)."""
+        self._idle.wait()
+        self._idle.clear()
+        self._go.set()
+        self._held.wait()
+
+
+def test_param_edits_made_while_an_evaluation_holds_the_graph_are_applied_in_order(make_window):
+    """Edits deferred behind a busy evaluation land before any later command snapshots
+    the graph, so the history still undoes to empty and redoes to the same graph."""
+    for seed in range(2):
+        window = make_window(use_gl=False, threaded=False)
+        rng = random.Random(seed)
+        soak = Soak(window, rng)
+        doc = window.document
+        busy = BusyEvaluation(doc.graph.lock)
+        deferred = 0
+        for _ in range(800):
+            if rng.random() < 0.3:
+                busy.start()
+                soak.param()          # the graph is locked: the edit is usually deferred
+                deferred += doc.has_deferred_edit
+            else:
+                soak.step()
+            if rng.random() < 0.3:
+                QtCore.QCoreApplication.processEvents()
+            assert window.canvas.differences(doc.graph) == []
+        assert deferred > 20, deferred
+        doc.flush()
+        final = state(doc.graph)
+        while doc.undo_stack.canUndo():
+            doc.undo()
+        assert len(doc.graph) == 0, seed
+        while doc.undo_stack.canRedo():
+            doc.redo()
+        assert state(doc.graph) == final, seed
