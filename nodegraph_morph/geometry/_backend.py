@@ -10,7 +10,10 @@ equal). numba is used when it is importable and not switched off:
   context manager for tests and benchmarks.
 
 Kernels are compiled lazily on first use with ``cache=True``, so the compile
-cost (a few seconds) is paid once per machine, not once per process.
+cost (a few seconds) is paid once per machine, not once per process. numba
+invalidates a cached kernel when the file that defines it changes; after
+changing the compile options below, delete the ``__pycache__`` folders (or set
+``NUMBA_CACHE_DIR``) so that no kernel compiled with the old options is reused.
 """
 
 from __future__ import annotations
@@ -73,13 +76,16 @@ def numba_disabled() -> Iterator[None]:
 def jit(function: F) -> F:
     """Compile ``function`` with ``numba.njit(cache=True)`` when numba is available.
 
+    ``error_model="numpy"`` gives IEEE division (no zero check per division,
+    as on the numpy path); kernels guard their divisions themselves.
+
     Without numba the plain Python function is returned; callers only invoke
     compiled kernels when :func:`numba_enabled` is true, so the slow Python
     version is never used on the hot path.
     """
     if _numba is None:  # pragma: no cover - depends on the environment
         return function
-    return _numba.njit(cache=True, nogil=True)(function)
+    return _numba.njit(cache=True, nogil=True, error_model="numpy")(function)
 
 
 def jitable(function: F) -> F:
@@ -87,8 +93,10 @@ def jitable(function: F) -> F:
 
     Under numba this is ``numba.extending.register_jitable``: the helper stays
     an ordinary Python function (the numpy path calls it on arrays) and is
-    compiled inline into the kernels that call it (on scalars). Sharing one
-    definition is what keeps the two paths' arithmetic identical.
+    compiled into the kernels that call it (on scalars). Sharing one definition
+    is what keeps the two paths' arithmetic identical. Give such helpers scalar
+    arguments only: passing arrays into a compiled helper costs a reference
+    count round trip per call, which dominates small kernels.
     """
     if _numba is None:  # pragma: no cover - depends on the environment
         return function

@@ -1,0 +1,584 @@
+"""Arc-length tables and constant-speed parameterisation for batches of curves.
+
+An :class:`ArcLengthTable` is built once per curve set (when control points
+change) from :class:`~nodegraph_morph.geometry.splines.PreparedCurves` and
+keeps a reference to them. It holds, per curve:
+
+* ``segment_lengths`` (M, segments) and ``cumulative`` (M, segments + 1): arc
+  length of every cubic segment and the running total from ``u = 0``;
+  ``total`` (M,) is the curve length. Units are those of the control points.
+* ``fractions`` (M, K + 1): the fraction of the length reached at the
+  uniformly spaced parameters ``u = j / K``, ``K = intervals_per_segment *
+  segments`` (so table intervals never straddle a segment end). ``fractions[:,
+  0] = 0``, ``fractions[:, -1] = 1`` and every row is non-decreasing.
+
+Lengths come from composite 4-point Gauss-Lobatto quadrature (``panels`` per
+table interval). The inverse (parameter at a fraction of the length) finds the
+table interval by binary search, models the length on it as the cubic Hermite
+interpolant of the node values and of the exact speeds at the interval ends
+(evaluated from the segment coefficients, which constant-speed evaluation reads
+anyway), with the slopes limited so the cubic is monotone, and solves it by
+safeguarded Newton iteration. Inverting the *forward* map this way stays
+accurate where the curve moves slowly (the inverse map is singular there).
+
+Guarantees: fractions are clipped to [0, 1]; ``f = 0`` gives ``u = 0`` and
+``f = 1`` gives ``u = 1`` exactly (so constant-speed evaluation hits the end
+points bitwise); ``u(f)`` is non-decreasing up to rounding (1e-12); a curve of
+zero length maps ``u = f``.
+
+Accuracy (tested against an independent quadrature): the length fraction
+actually reached, ``s(u(f)) / L``, is within ``2e-5`` of ``f`` at the default 8
+intervals per segment (``2e-6`` at 16) on curves that bend gently (control
+polygons turning by up to about 20 degrees per point), and within ``2e-3``
+(``2e-4`` at 16) on arbitrary random control polygons, whose curves can have
+near-cusps; the error shrinks like ``intervals_per_segment ** -4``. Lengths
+(``cumulative``, ``length_at``) are accurate to 1e-9 relative on such curves.
+Memory: ``8 (K + 1)`` bytes per curve for ``fractions``.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nodegraph_morph.geometry._backend import jit, jitable, numba_enabled
+from nodegraph_morph.geometry._hermite import (
+    _combine,
+    _locate_numpy,
+    basis,
+    evaluate_coefficients,
+    locate,
+)
+from nodegraph_morph.geometry.splines import PreparedCurves, as_batch_parameters, as_rows
+
+FloatArray = NDArray[np.float64]
+IndexArray = NDArray[np.intp]
+
+DEFAULT_INTERVALS_PER_SEGMENT = 8
+DEFAULT_PANELS = 2
+NEWTON_STEPS = 1
+"""Safeguarded Newton steps per inverse lookup (after the inverse-cubic guess)."""
+_BUILD_CHUNK = 4096
+
+# 4-point Gauss-Lobatto rule on [0, 1]: exact for polynomials of degree 5.
+_LOBATTO_NODES = np.array([0.0, 0.5 - 0.5 / np.sqrt(5.0), 0.5 + 0.5 / np.sqrt(5.0), 1.0])
+_LOBATTO_WEIGHTS = np.array([1.0, 5.0, 5.0, 1.0]) / 12.0
+# 16-point Gauss-Legendre rule on [0, 1], for lengths up to an arbitrary parameter.
+_LEGENDRE_NODES, _LEGENDRE_WEIGHTS = np.polynomial.legendre.leggauss(16)
+_LEGENDRE_NODES = 0.5 * (_LEGENDRE_NODES + 1.0)
+_LEGENDRE_WEIGHTS = 0.5 * _LEGENDRE_WEIGHTS
+
+
+class ArcLengthTable:
+    """Arc-length tables of M prepared curves; see the module docstring.
+
+    Build with :func:`arc_length_table`. Attributes: ``curves`` (the
+    :class:`PreparedCurves`), ``segment_lengths`` (M, segments),
+    ``cumulative`` (M, segments + 1), ``total`` (M,), ``fractions`` (M, K + 1).
+    """
+
+    __slots__ = ("cumulative", "curves", "fractions", "panels", "segment_lengths", "total")
+
+    def __init__(
+        self,
+        curves: PreparedCurves,
+        segment_lengths: FloatArray,
+        fractions: FloatArray,
+        panels: int,
+    ) -> None:
+        self.curves = curves
+        self.segment_lengths = segment_lengths
+        self.cumulative = _running_total(segment_lengths)
+        self.total = np.ascontiguousarray(self.cumulative[:, -1])
+        self.fractions = fractions
+        self.panels = panels
+
+    @property
+    def n_curves(self) -> int:
+        """Number of curves M."""
+        return int(self.fractions.shape[0])
+
+    @property
+    def intervals_per_segment(self) -> int:
+        """Table intervals per cubic segment."""
+        return int((self.fractions.shape[1] - 1) // self.curves.n_segments)
+
+    def parameter_at(self, fraction: ArrayLike, rows: ArrayLike | None = None) -> FloatArray:
+        """Curve parameter ``u`` at which a fraction of each curve's length is reached.
+
+        Args:
+            fraction: (R,) or (R, S) fractions in [0, 1] (clipped); R is M or
+                ``len(rows)``.
+            rows: optional curve indices (R,) or boolean mask over M.
+
+        Returns:
+            ``u`` with the shape of ``fraction``; ``u(0) = 0``, ``u(1) = 1`` exactly.
+        """
+        row_index, f2d, shape = self._queries(fraction, rows)
+        return _inverse(self, f2d, row_index, positions=False).reshape(shape)
+
+    def evaluate(self, fraction: ArrayLike, rows: ArrayLike | None = None) -> FloatArray:
+        """Constant-speed positions: the point at a fraction of each curve's length.
+
+        Equal (bitwise) to ``curves.evaluate(parameter_at(fraction, rows), rows)``,
+        in one pass. Returns ``fraction.shape + (d,)``; fractions 0 and 1 give
+        the end points bitwise.
+        """
+        row_index, f2d, shape = self._queries(fraction, rows)
+        values = _inverse(self, f2d, row_index, positions=True)
+        return values.reshape(shape + (self.curves.dim,))
+
+    def length_at(self, u: ArrayLike, rows: ArrayLike | None = None) -> FloatArray:
+        """Arc length from ``u = 0`` to ``u`` (clipped to [0, 1]), shape of ``u``.
+
+        ``u`` is (R,) or (R, S); the partial segment is integrated with
+        16-point Gauss-Legendre quadrature (independent of the table).
+        """
+        row_index, u2d, shape = self._queries(u, rows)
+        u2d = np.clip(u2d, 0.0, 1.0)
+        n_segments = self.curves.n_segments
+        index, s = _locate_numpy(u2d, n_segments)
+        start = index / n_segments
+        nodes = start[..., None] + (s / n_segments)[..., None] * _LEGENDRE_NODES
+        flat = np.ascontiguousarray(nodes.reshape(u2d.shape[0], -1))
+        velocity = evaluate_coefficients(self.curves.coefficients, flat, 1, row_index)
+        speed = np.sqrt(np.sum(velocity * velocity, axis=-1)).reshape(nodes.shape)
+        partial = (speed @ _LEGENDRE_WEIGHTS) * (s / n_segments)
+        cumulative = self.cumulative if row_index is None else self.cumulative[row_index]
+        before = np.take_along_axis(cumulative, index, axis=1)
+        return (before + partial).reshape(shape)
+
+    def update(self, rows: ArrayLike) -> None:
+        """Rebuild the tables of curves ``rows`` after ``curves.update(rows, ...)``."""
+        row_index = as_rows(rows, self.n_curves)
+        assert row_index is not None
+        lengths, fractions = _build(
+            self.curves.coefficients[row_index], self.intervals_per_segment, self.panels
+        )
+        cumulative = _running_total(lengths)
+        self.segment_lengths[row_index] = lengths
+        self.cumulative[row_index] = cumulative
+        self.total[row_index] = cumulative[:, -1]
+        self.fractions[row_index] = fractions
+
+    def _queries(
+        self, values: ArrayLike, rows: ArrayLike | None
+    ) -> tuple[IndexArray | None, FloatArray, tuple[int, ...]]:
+        row_index = as_rows(rows, self.n_curves)
+        n_rows = self.n_curves if row_index is None else row_index.size
+        array, shape = as_batch_parameters(values, n_rows)
+        return row_index, array, shape
+
+
+def arc_length_table(
+    curves: PreparedCurves,
+    *,
+    intervals_per_segment: int = DEFAULT_INTERVALS_PER_SEGMENT,
+    panels: int = DEFAULT_PANELS,
+) -> ArcLengthTable:
+    """Build the arc-length tables of prepared curves.
+
+    Args:
+        curves: the M curves (kept by reference; call
+            :meth:`ArcLengthTable.update` after updating some of them).
+        intervals_per_segment: table intervals per cubic segment; the table
+            holds ``intervals_per_segment * segments + 1`` floats per curve.
+        panels: Gauss-Lobatto panels per table interval.
+    """
+    if intervals_per_segment < 1 or panels < 1:
+        raise ValueError("intervals_per_segment and panels must be >= 1")
+    lengths, fractions = _build(curves.coefficients, intervals_per_segment, panels)
+    return ArcLengthTable(curves, lengths, fractions, panels)
+
+
+# ---------------------------------------------------------------------------
+# Building the tables
+# ---------------------------------------------------------------------------
+
+
+def _running_total(lengths: FloatArray) -> FloatArray:
+    cumulative = np.zeros((lengths.shape[0], lengths.shape[1] + 1))
+    np.cumsum(lengths, axis=1, out=cumulative[:, 1:])
+    return cumulative
+
+
+def _speeds(coefficients: FloatArray, s: FloatArray) -> FloatArray:
+    """|dp/ds| of every segment at shared local parameters s (N,): (M, segments, N).
+
+    One-sided at the segment ends (each segment uses its own cubic). One
+    matrix product of the (chord, m0, m1) vectors with the basis weights.
+    """
+    t = 1.0 - s
+    weights = np.stack([6.0 * s * t, t * (1.0 - 3.0 * s), s * (3.0 * s - 2.0)], axis=0)
+    vectors = np.stack(
+        [coefficients[:, :, 2] - coefficients[:, :, 0], coefficients[:, :, 1],
+         coefficients[:, :, 3]],
+        axis=-1,
+    )
+    n_curves, n_segments, dim = vectors.shape[:3]
+    velocity = (vectors.reshape(-1, 3) @ weights).reshape(n_curves, n_segments, dim, s.size)
+    return np.sqrt(np.einsum("msdn,msdn->msn", velocity, velocity))
+
+
+def _build_chunk(
+    coefficients: FloatArray, per_segment: int, panels: int
+) -> tuple[FloatArray, FloatArray]:
+    """Segment lengths (M, segments) and node fractions (M, K + 1) of a block of curves."""
+    n_curves, n_segments = coefficients.shape[:2]
+    n_panels = per_segment * panels
+    starts = np.arange(n_panels) / n_panels
+    nodes = (starts[:, None] + _LOBATTO_NODES[None, :3] / n_panels).ravel()
+    speed = _speeds(coefficients, np.append(nodes, 1.0))
+    ends = speed[..., ::3]
+    inner = speed[..., :-1].reshape(n_curves, n_segments, n_panels, 3)
+    pieces = (
+        _LOBATTO_WEIGHTS[0] * inner[..., 0]
+        + _LOBATTO_WEIGHTS[1] * inner[..., 1]
+        + _LOBATTO_WEIGHTS[2] * inner[..., 2]
+        + _LOBATTO_WEIGHTS[3] * ends[..., 1:]
+    ) / n_panels
+    per_interval = pieces.reshape(n_curves, n_segments * per_segment, panels).sum(axis=2)
+    running = np.zeros((n_curves, per_interval.shape[1] + 1))
+    np.cumsum(per_interval, axis=1, out=running[:, 1:])
+    total = running[:, -1:]
+    positive = total > 0.0
+    uniform = np.arange(running.shape[1]) / (running.shape[1] - 1)
+    fractions = np.where(positive, running / np.where(positive, total, 1.0), uniform)
+    fractions = np.minimum(np.maximum.accumulate(fractions, axis=1), 1.0)
+    fractions[:, 0] = 0.0
+    fractions[:, -1] = 1.0
+    return pieces.sum(axis=2), fractions
+
+
+@functools.cache
+def _build_kernel(dim: int) -> Callable[..., None]:
+    """Compiled table build for curves of dimension ``dim`` (same rule as the numpy path)."""
+
+    @jit
+    def kernel(
+        coefficients: FloatArray,
+        per_segment: int,
+        panels: int,
+        lobatto_nodes: FloatArray,
+        lobatto_weights: FloatArray,
+        lengths: FloatArray,
+        fractions: FloatArray,
+    ) -> None:
+        n_segments = coefficients.shape[1]
+        n_panels = per_segment * panels
+        intervals = fractions.shape[1] - 1
+        for m in range(coefficients.shape[0]):
+            running = 0.0
+            fractions[m, 0] = 0.0
+            for i in range(n_segments):
+                segment_length = 0.0
+                previous = -1.0
+                for j in range(per_segment):
+                    interval = 0.0
+                    for p in range(panels):
+                        start = (j * panels + p) / n_panels
+                        total = 0.0
+                        for q in range(4):
+                            if q == 0 and previous >= 0.0:
+                                speed = previous
+                            else:
+                                w0, w1, w2 = _speed_weights(start + lobatto_nodes[q] / n_panels)
+                                squared = 0.0
+                                for k in range(dim):
+                                    chord = coefficients[m, i, 2, k] - coefficients[m, i, 0, k]
+                                    v = (w0 * chord + w1 * coefficients[m, i, 1, k]) + (
+                                        w2 * coefficients[m, i, 3, k]
+                                    )
+                                    squared += v * v
+                                speed = np.sqrt(squared)
+                            total += lobatto_weights[q] * speed
+                            previous = speed
+                        interval += total / n_panels
+                    segment_length += interval
+                    running += interval
+                    fractions[m, i * per_segment + j + 1] = running
+                lengths[m, i] = segment_length
+            if running > 0.0:
+                high = 0.0
+                for j in range(1, intervals):
+                    high = max(high, min(fractions[m, j] / running, 1.0))
+                    fractions[m, j] = high
+            else:
+                for j in range(1, intervals):
+                    fractions[m, j] = j / intervals
+            fractions[m, intervals] = 1.0
+
+    return kernel
+
+
+def _build(
+    coefficients: FloatArray, per_segment: int, panels: int
+) -> tuple[FloatArray, FloatArray]:
+    """Segment lengths (M, segments) and node fractions (M, K + 1)."""
+    n_curves, n_segments = coefficients.shape[:2]
+    lengths = np.empty((n_curves, n_segments))
+    fractions = np.empty((n_curves, n_segments * per_segment + 1))
+    if numba_enabled():
+        _build_kernel(coefficients.shape[3])(
+            np.ascontiguousarray(coefficients), per_segment, panels,
+            _LOBATTO_NODES, _LOBATTO_WEIGHTS, lengths, fractions,
+        )
+        return lengths, fractions
+    for start in range(0, n_curves, _BUILD_CHUNK):
+        stop = min(start + _BUILD_CHUNK, n_curves)
+        lengths[start:stop], fractions[start:stop] = _build_chunk(
+            coefficients[start:stop], per_segment, panels
+        )
+    return lengths, fractions
+
+
+# ---------------------------------------------------------------------------
+# Inverse lookups (scalar kernels and their numpy twins, same arithmetic)
+# ---------------------------------------------------------------------------
+
+
+_TINY_SLOPE = 1e-300
+
+
+@jitable
+def _cubic_value(t: float, rise: float, m0: float, m1: float) -> float:
+    """``rise h01(t) + m0 h10(t) + m1 h11(t)`` (works on arrays too)."""
+    q = 1.0 - t
+    return (rise * (t * t * (3.0 - 2.0 * t)) + m0 * (t * q * q)) - m1 * (t * t * q)
+
+
+@jitable
+def _cubic_slope(t: float, rise: float, m0: float, m1: float) -> float:
+    """Derivative of :func:`_cubic_value` in t (works on arrays too)."""
+    q = 1.0 - t
+    return (6.0 * rise * (t * q) + m0 * (q * (1.0 - 3.0 * t))) + m1 * (t * (3.0 * t - 2.0))
+
+
+@jitable
+def _inverse_guess(goal: float, rise: float, m0: float, m1: float) -> float:
+    """Inverse-cubic first guess: Hermite in x = goal / rise with inverted slopes."""
+    x = min(max(goal / rise, 0.0), 1.0) if rise > 0.0 else 0.0
+    y = 1.0 - x
+    a = min(rise / max(m0, _TINY_SLOPE), 3.0)
+    b = min(rise / max(m1, _TINY_SLOPE), 3.0)
+    return (x * x * (3.0 - 2.0 * x) + a * (x * y * y)) - b * (x * x * y)
+
+
+@jitable
+def _solve_interval(goal: float, rise: float, m0: float, m1: float) -> float:
+    """t in [0, 1] where the cubic ``rise h01 + m0 h10 + m1 h11`` reaches ``goal``.
+
+    The slopes are already limited to [0, 3 rise], so the cubic is monotone.
+    From the inverse-cubic guess, Newton steps (clamped to [0, 1]) are taken
+    only where they reduce the residual. The choice is an arithmetic blend,
+    not a branch: mispredicted branches serialised the lookups.
+    """
+    t = _inverse_guess(goal, rise, m0, m1)
+    residual = _cubic_value(t, rise, m0, m1) - goal
+    for _ in range(NEWTON_STEPS):
+        slope = max(_cubic_slope(t, rise, m0, m1), _TINY_SLOPE)
+        candidate = min(max(t - residual / slope, 0.0), 1.0)
+        candidate_residual = _cubic_value(candidate, rise, m0, m1) - goal
+        keep = 1.0 if abs(candidate_residual) < abs(residual) else 0.0
+        t = t + keep * (candidate - t)
+        residual = residual + keep * (candidate_residual - residual)
+    return t
+
+
+def _solve_interval_numpy(
+    goal: FloatArray, rise: FloatArray, m0: FloatArray, m1: FloatArray
+) -> FloatArray:
+    """Array twin of :func:`_solve_interval`."""
+    positive = rise > 0.0
+    x = np.where(
+        positive, np.minimum(np.maximum(goal / np.where(positive, rise, 1.0), 0.0), 1.0), 0.0
+    )
+    y = 1.0 - x
+    a = np.minimum(rise / np.maximum(m0, _TINY_SLOPE), 3.0)
+    b = np.minimum(rise / np.maximum(m1, _TINY_SLOPE), 3.0)
+    t = (x * x * (3.0 - 2.0 * x) + a * (x * y * y)) - b * (x * x * y)
+    residual = _cubic_value(t, rise, m0, m1) - goal
+    for _ in range(NEWTON_STEPS):
+        slope = np.maximum(_cubic_slope(t, rise, m0, m1), _TINY_SLOPE)
+        candidate = np.minimum(np.maximum(t - residual / slope, 0.0), 1.0)
+        candidate_residual = _cubic_value(candidate, rise, m0, m1) - goal
+        keep = (np.abs(candidate_residual) < np.abs(residual)).astype(np.float64)
+        t = t + keep * (candidate - t)
+        residual = residual + keep * (candidate_residual - residual)
+    return t
+
+
+@jitable
+def _interval_of(fractions: FloatArray, m: int, f: float) -> int:
+    """Largest node index j <= K - 1 with ``fractions[m, j] <= f``.
+
+    Branch-free binary search: the loop count depends on K only.
+    """
+    lo = 0
+    size = fractions.shape[1] - 1
+    while size > 1:
+        half = size // 2
+        lo = lo + half if fractions[m, lo + half] <= f else lo
+        size -= half
+    return lo
+
+
+@jitable
+def _speed_weights(s: float) -> tuple[float, float, float]:
+    """Weights of (chord, m0, m1) in dp/ds at local parameter s."""
+    t = 1.0 - s
+    return 6.0 * s * t, t * (1.0 - 3.0 * s), s * (3.0 * s - 2.0)
+
+
+@jitable
+def _clamp_slope(slope: float, rise: float) -> float:
+    """Limit an end slope to [0, 3 rise], which keeps the cubic monotone."""
+    return min(max(slope, 0.0), 3.0 * rise)
+
+
+@functools.cache
+def _inverse_kernel(dim: int) -> Callable[..., None]:
+    """Compiled inverse lookup (and optional evaluation) for curves of dimension ``dim``."""
+
+    @jit
+    def kernel(
+        fractions: FloatArray,
+        total: FloatArray,
+        coefficients: FloatArray,
+        fraction: FloatArray,
+        rows: IndexArray,
+        use_rows: bool,
+        positions: bool,
+        out: FloatArray,
+    ) -> None:
+        n_segments = coefficients.shape[1]
+        intervals = fractions.shape[1] - 1
+        per_segment = intervals // n_segments
+        step = 1.0 / per_segment
+        for r in range(fraction.shape[0]):
+            m = rows[r] if use_rows else r
+            length = total[m]
+            scale = step / length
+            for j in range(fraction.shape[1]):
+                f = fraction[r, j]
+                if f != f or not length > 0.0:
+                    u = min(max(f, 0.0), 1.0) if f == f else f
+                elif f <= 0.0:
+                    u = 0.0
+                elif f >= 1.0:
+                    u = 1.0
+                else:
+                    node = 0
+                    size = intervals
+                    while size > 1:
+                        half = size // 2
+                        node += half * int(fractions[m, node + half] <= f)
+                        size -= half
+                    segment = int((node + 0.5) * step)
+                    s_start = (node - segment * per_segment) * step
+                    s_stop = (node + 1 - segment * per_segment) * step
+                    ws0, ws1, ws2 = _speed_weights(s_start)
+                    we0, we1, we2 = _speed_weights(s_stop)
+                    start_sq = 0.0
+                    stop_sq = 0.0
+                    for k in range(dim):
+                        chord = coefficients[m, segment, 2, k] - coefficients[m, segment, 0, k]
+                        tangent0 = coefficients[m, segment, 1, k]
+                        tangent1 = coefficients[m, segment, 3, k]
+                        v_start = (ws0 * chord + ws1 * tangent0) + ws2 * tangent1
+                        v_stop = (we0 * chord + we1 * tangent0) + we2 * tangent1
+                        start_sq += v_start * v_start
+                        stop_sq += v_stop * v_stop
+                    rise = fractions[m, node + 1] - fractions[m, node]
+                    m0 = _clamp_slope(np.sqrt(start_sq) * scale, rise)
+                    m1 = _clamp_slope(np.sqrt(stop_sq) * scale, rise)
+                    t = _solve_interval(f - fractions[m, node], rise, m0, m1)
+                    u = (node + t) / intervals
+                if not positions:
+                    out[r, j, 0] = u
+                    continue
+                i, s = locate(u, n_segments)
+                base, w_chord, w0, w1 = basis(s, 0)
+                for k in range(dim):
+                    out[r, j, k] = _combine(
+                        coefficients[m, i, 0, k], coefficients[m, i, 1, k],
+                        coefficients[m, i, 2, k], coefficients[m, i, 3, k],
+                        base, w_chord, w0, w1, 1.0,
+                    )
+
+    return kernel
+
+
+def _parameters_numpy(
+    table: ArcLengthTable, fraction: FloatArray, rows: IndexArray | None
+) -> FloatArray:
+    """u at fractions (R, S) on the numpy path."""
+    coefficients = table.curves.coefficients
+    n_segments = coefficients.shape[1]
+    intervals = table.fractions.shape[1] - 1
+    per_segment = intervals // n_segments
+    curve = np.arange(fraction.shape[0]) if rows is None else rows
+    bounds = table.fractions[curve]
+    length = table.total[curve][:, None]
+    node = np.minimum(np.sum(bounds[:, None, 1:] <= fraction[..., None], axis=-1), intervals - 1)
+    step = 1.0 / per_segment
+    segment = ((node + 0.5) * step).astype(np.intp)
+    s_start = (node - segment * per_segment) * step
+    s_stop = (node + 1 - segment * per_segment) * step
+    cubic = coefficients[curve[:, None], segment]
+    chord = cubic[..., 2, :] - cubic[..., 0, :]
+    speeds = []
+    for s in (s_start, s_stop):
+        w0, w1, w2 = _speed_weights(s)
+        velocity = (w0[..., None] * chord + w1[..., None] * cubic[..., 1, :]) + w2[
+            ..., None
+        ] * cubic[..., 3, :]
+        squared = np.zeros(s.shape)
+        for k in range(velocity.shape[-1]):
+            squared = squared + velocity[..., k] * velocity[..., k]
+        speeds.append(np.sqrt(squared))
+    start_fraction = np.take_along_axis(bounds, node, axis=1)
+    rise = np.take_along_axis(bounds, node + 1, axis=1) - start_fraction
+    positive = length > 0.0
+    scale = np.where(positive, step / np.where(positive, length, 1.0), 0.0)
+    limit = 3.0 * rise
+    m0 = np.minimum(np.maximum(speeds[0] * scale, 0.0), limit)
+    m1 = np.minimum(np.maximum(speeds[1] * scale, 0.0), limit)
+    t = _solve_interval_numpy(fraction - start_fraction, rise, m0, m1)
+    u = (node + t) / intervals
+    u = np.where(fraction >= 1.0, 1.0, u)
+    u = np.where(fraction <= 0.0, 0.0, u)
+    u = np.where(positive, u, np.clip(fraction, 0.0, 1.0))
+    return np.where(np.isnan(fraction), fraction, u)
+
+
+def _rows_of(rows: IndexArray | None) -> tuple[IndexArray, bool]:
+    if rows is None:
+        return np.empty(0, dtype=np.intp), False
+    return rows, True
+
+
+def _inverse(
+    table: ArcLengthTable, fraction: FloatArray, rows: IndexArray | None, *, positions: bool
+) -> FloatArray:
+    """Parameters (R, S) or positions (R, S, d) at length fractions (R, S)."""
+    curves = table.curves
+    if numba_enabled():
+        width = curves.dim if positions else 1
+        out = np.empty(fraction.shape + (width,))
+        row_array, use_rows = _rows_of(rows)
+        _inverse_kernel(curves.dim)(
+            table.fractions, table.total, curves.coefficients, fraction,
+            row_array, use_rows, positions, out,
+        )
+        return out if positions else out[..., 0]
+    u = _parameters_numpy(table, fraction, rows)
+    if not positions:
+        return u
+    return evaluate_coefficients(curves.coefficients, u, 0, rows)
+
+
+__all__ = ["ArcLengthTable", "arc_length_table"]

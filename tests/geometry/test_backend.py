@@ -1,0 +1,71 @@
+"""The optional numba backend: switches, fallback, identical results."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from nodegraph_morph.geometry import _backend, _hermite
+from nodegraph_morph.geometry import splines as spl
+from nodegraph_morph.geometry.arclength import arc_length_table
+
+SCRIPT = """
+import sys
+import numpy as np
+from nodegraph_morph.geometry import _backend, splines
+from nodegraph_morph.geometry.arclength import arc_length_table
+assert not _backend.numba_available() and not _backend.numba_enabled()
+assert "numba" not in sys.modules, "numba must not be imported when disabled"
+points = np.load(sys.argv[1])
+curves = splines.prepare(points, "catmull-rom", alpha=0.5)
+table = arc_length_table(curves)
+np.save(sys.argv[2], np.concatenate([
+    splines.evaluate(points, np.linspace(0, 1, 9)[None].repeat(3, 0), "kochanek-bartels",
+                     tension=0.2, continuity=0.1, bias=-0.3).ravel(),
+    table.evaluate(np.linspace(0, 1, 7)[None].repeat(3, 0)).ravel(),
+]))
+"""
+
+
+def test_environment_variable_disables_numba_at_import(tmp_path, rng):
+    points = rng.standard_normal((3, 5, 3))
+    np.save(tmp_path / "points.npy", points)
+    environment = dict(os.environ, NODEGRAPH_MORPH_NO_NUMBA="1")
+    subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(tmp_path / "points.npy"), str(tmp_path / "out.npy")],
+        check=True, env=environment, cwd=os.getcwd(), timeout=120,
+    )
+    fallback = np.load(tmp_path / "out.npy")
+    curves = spl.prepare(points, "catmull-rom", alpha=0.5)
+    here = np.concatenate([
+        spl.evaluate(points, np.linspace(0, 1, 9)[None].repeat(3, 0), "kochanek-bartels",
+                   tension=0.2, continuity=0.1, bias=-0.3).ravel(),
+        arc_length_table(curves).evaluate(np.linspace(0, 1, 7)[None].repeat(3, 0)).ravel(),
+    ])
+    np.testing.assert_allclose(fallback, here, rtol=0, atol=1e-12)
+
+
+def test_run_time_switch_and_context_manager():
+    if not _backend.numba_available():
+        pytest.skip("numba is not installed")
+    assert _backend.numba_enabled()
+    with _backend.numba_disabled():
+        assert not _backend.numba_enabled()
+        previous = _backend.set_numba_enabled(True)
+        assert previous is False and _backend.numba_enabled()
+        _backend.set_numba_enabled(False)
+    assert _backend.numba_enabled()
+
+
+def test_compiled_kernels_are_cached_on_disk():
+    if not _backend.numba_available():
+        pytest.skip("numba is not installed")
+    from numba.core.caching import NullCache
+
+    spl.evaluate(np.zeros((1, 3, 3)), np.zeros(1), "linear")
+    kernel = _hermite._segments_kernel(3)
+    assert not isinstance(kernel._cache, NullCache)

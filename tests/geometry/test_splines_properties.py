@@ -1,0 +1,121 @@
+"""Property tests on random control points (hypothesis)."""
+
+from __future__ import annotations
+
+import numpy as np
+from _geometry_testing import ALL_KINDS, SHAPES
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from nodegraph_morph.geometry import _backend
+from nodegraph_morph.geometry import splines as spl
+from nodegraph_morph.geometry.arclength import arc_length_table
+
+SETTINGS = settings(max_examples=60, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+coordinates = st.floats(-100.0, 100.0, allow_nan=False, allow_infinity=False, width=64)
+
+
+@st.composite
+def curve_batches(draw: st.DrawFn) -> np.ndarray:
+    """(M, n, d) control points; some points are repeated exactly."""
+    n_curves = draw(st.integers(1, 4))
+    n_points = draw(st.integers(2, 7))
+    dim = draw(st.sampled_from([2, 3]))
+    points = draw(arrays(np.float64, (n_curves, n_points, dim), elements=coordinates))
+    repeats = draw(st.lists(st.integers(0, n_points - 2), max_size=3))
+    for index in repeats:
+        points[:, index + 1] = points[:, index]
+    return points
+
+
+kinds_and_shapes = st.sampled_from(
+    [(kind, shape) for kind in ALL_KINDS for shape in SHAPES[kind]]
+)
+parameters = st.lists(st.floats(0.0, 1.0, width=64), min_size=1, max_size=6)
+
+
+def _scale(points: np.ndarray) -> float:
+    return max(1.0, float(np.abs(points).max()))
+
+
+@SETTINGS
+@given(curve_batches(), kinds_and_shapes, parameters)
+def test_finite_exact_ends_and_bounded(points, kind_shape, us):
+    kind, shape = kind_shape
+    u = np.broadcast_to(np.array(us), (points.shape[0], len(us)))
+    for order in (0, 1, 2):
+        assert np.all(np.isfinite(spl.derivative(points, u, kind, order=order, **shape)))
+    ends = spl.evaluate(points, np.broadcast_to([0.0, 1.0], (points.shape[0], 2)), kind, **shape)
+    assert np.array_equal(ends[:, 0], points[:, 0])
+    assert np.array_equal(ends[:, 1], points[:, -1])
+
+
+@SETTINGS
+@given(curve_batches(), kinds_and_shapes, parameters)
+def test_numba_and_numpy_paths_agree(points, kind_shape, us):
+    kind, shape = kind_shape
+    u = np.broadcast_to(np.array(us), (points.shape[0], len(us)))
+    compiled = [spl.derivative(points, u, kind, order=k, **shape) for k in range(4)]
+    prepared = spl.prepare(points, kind, **shape)
+    with _backend.numba_disabled():
+        reference = [spl.derivative(points, u, kind, order=k, **shape) for k in range(4)]
+        reference_coefficients = spl.prepare(points, kind, **shape).coefficients
+    tolerance = 1e-12 * _scale(points)
+    for got, expected in zip(compiled, reference, strict=True):
+        np.testing.assert_allclose(got, expected, rtol=0, atol=tolerance * 1e3)
+    np.testing.assert_allclose(prepared.coefficients, reference_coefficients, rtol=0,
+                               atol=tolerance * 10)
+
+
+@SETTINGS
+@given(curve_batches(), kinds_and_shapes)
+def test_interpolating_kinds_pass_through_their_points(points, kind_shape):
+    kind, shape = kind_shape
+    if kind == "bspline":
+        return
+    n = points.shape[1]
+    knots = np.broadcast_to(np.arange(n) / (n - 1), (points.shape[0], n))
+    values = spl.evaluate(points, knots, kind, **shape)
+    np.testing.assert_allclose(values, points, rtol=0, atol=1e-12 * _scale(points))
+
+
+@SETTINGS
+@given(curve_batches(), kinds_and_shapes, parameters)
+def test_prepared_equals_direct(points, kind_shape, us):
+    kind, shape = kind_shape
+    u = np.broadcast_to(np.array(us), (points.shape[0], len(us)))
+    prepared = spl.prepare(points, kind, **shape)
+    assert np.array_equal(prepared.evaluate(u), spl.evaluate(points, u, kind, **shape))
+
+
+@SETTINGS
+@given(curve_batches(), kinds_and_shapes)
+def test_bspline_and_convexity(points, kind_shape):
+    """The clamped B-spline stays in the bounding box of its control points."""
+    u = np.broadcast_to(np.linspace(0.0, 1.0, 33), (points.shape[0], 33))
+    values = spl.evaluate(points, u, "bspline")
+    slack = 1e-12 * _scale(points)
+    assert np.all(values >= points.min(axis=1, keepdims=True) - slack)
+    assert np.all(values <= points.max(axis=1, keepdims=True) + slack)
+
+
+@SETTINGS
+@given(curve_batches(), kinds_and_shapes, st.lists(st.floats(0.0, 1.0), min_size=2, max_size=8))
+def test_constant_speed_lookup_is_monotone_with_exact_ends(points, kind_shape, fractions):
+    kind, shape = kind_shape
+    prepared = spl.prepare(points, kind, **shape)
+    table = arc_length_table(prepared, intervals_per_segment=4)
+    f = np.broadcast_to(np.sort(np.r_[0.0, fractions, 1.0]), (points.shape[0],
+                                                            len(fractions) + 2))
+    u = table.parameter_at(f)
+    assert np.all(np.isfinite(u))
+    assert np.all(np.diff(u, axis=1) >= -1e-12)
+    assert np.all(u[:, 0] == 0.0) and np.all(u[:, -1] == 1.0)
+    positions = table.evaluate(f)
+    assert np.array_equal(positions[:, 0], points[:, 0])
+    assert np.array_equal(positions[:, -1], points[:, -1])
+    with _backend.numba_disabled():
+        np.testing.assert_allclose(table.parameter_at(f), u, rtol=0, atol=1e-12)
