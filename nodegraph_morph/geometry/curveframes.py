@@ -7,11 +7,11 @@ binormal) and is placed at ``C'(u) + F'(u)^T`` (those coordinates) on the edited
 curve. :func:`space_map` returns, per parameter, ``A = F'^T F``, ``C(u)`` and
 ``C'(u)``, so that ``P' = P + (C' - C) + (A - I)(P - C)``.
 
-Frames are rotation-minimising (double reflection, Wang et al. 2008) on a dense
-sampling of the curve, started from the reference direction ``up`` made
-perpendicular to the first tangent. Where the tangent vanishes (coincident
-control points) the previous frame is kept; a curve whose tangent vanishes
-everywhere gets the world frame, so degenerate groups never produce NaN.
+Frames are rotation-minimising (double reflection, Wang et al. 2008, from
+:mod:`nodegraph_morph.geometry.frames`) on a dense sampling of the curve,
+started from the reference direction ``up`` made perpendicular to the first
+tangent. Where the tangent vanishes (coincident control points) the nearest
+non-zero tangent along the curve is used, so degenerate groups never produce NaN.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nodegraph_morph.geometry import splines
+from nodegraph_morph.geometry import frames, splines
 
 FloatArray = NDArray[np.float64]
 
@@ -31,56 +31,17 @@ SAMPLES_PER_SEGMENT = 32
 __all__ = ["SAMPLES_PER_SEGMENT", "rotation_minimising_frames", "space_map"]
 
 
-def _unit(v: FloatArray, eps: float) -> FloatArray | None:
-    n = float(np.sqrt(v @ v))
-    return None if n <= eps else v / n
-
-
 def rotation_minimising_frames(
     positions: ArrayLike, tangents: ArrayLike, up: ArrayLike = (0.0, 1.0, 0.0)
 ) -> FloatArray:
     """Frames (S, 3, 3), rows (tangent, normal, binormal), along sampled points (S, 3).
 
-    ``tangents`` (S, 3) need not be unit length. ``up`` fixes the first normal.
+    ``tangents`` (S, 3) need not be unit length. ``up`` fixes the first normal
+    (made perpendicular to the first tangent). The propagation is
+    :func:`nodegraph_morph.geometry.frames.rotation_minimizing_frames`.
     """
-    x = np.asarray(positions, dtype=np.float64)
-    t = np.asarray(tangents, dtype=np.float64)
-    count = x.shape[0]
-    scale = max(float(np.abs(t).max(initial=0.0)), 1e-300)
-    eps = 1e-12 * scale
-    frames = np.empty((count, 3, 3))
-    start = next((i for i in range(count) if _unit(t[i], eps) is not None), None)
-    if start is None:
-        frames[:] = np.eye(3)
-        return frames
-    tangent = _unit(t[start], eps)
-    reference = np.asarray(up, dtype=np.float64)
-    normal = reference - (reference @ tangent) * tangent
-    if _unit(normal, 1e-6 * float(np.sqrt(reference @ reference))) is None:
-        axis = np.eye(3)[int(np.argmin(np.abs(tangent)))]
-        normal = axis - (axis @ tangent) * tangent
-    normal = normal / np.sqrt(normal @ normal)
-    for i in range(count):
-        if i > start:
-            next_tangent = _unit(t[i], eps)
-            if next_tangent is not None:
-                v1 = x[i] - x[i - 1]
-                c1 = float(v1 @ v1)
-                if c1 > 0.0:
-                    r_l = normal - (2.0 / c1) * (v1 @ normal) * v1
-                    t_l = tangent - (2.0 / c1) * (v1 @ tangent) * v1
-                else:
-                    r_l, t_l = normal, tangent
-                v2 = next_tangent - t_l
-                c2 = float(v2 @ v2)
-                normal = r_l - (2.0 / c2) * (v2 @ r_l) * v2 if c2 > 0.0 else r_l
-                normal = normal - (normal @ next_tangent) * next_tangent
-                normal = normal / np.sqrt(normal @ normal)
-                tangent = next_tangent
-        frames[i, 0] = tangent
-        frames[i, 1] = normal
-        frames[i, 2] = np.cross(tangent, normal)
-    return frames
+    f = frames.rotation_minimizing_frames(positions, tangents, initial_normal=up)
+    return np.stack([f.tangent, f.normal, f.binormal], axis=-2)
 
 
 def _frames_at(points: FloatArray, u: FloatArray, kind: str, shape: dict[str, Any],
@@ -91,8 +52,8 @@ def _frames_at(points: FloatArray, u: FloatArray, kind: str, shape: dict[str, An
     where = inverse[dense.size:]
     positions = splines.evaluate(points, grid, kind, **shape)
     tangents = splines.derivative(points, grid, kind, **shape)
-    frames = rotation_minimising_frames(positions, tangents, up)
-    return frames[where], positions[where]
+    along = rotation_minimising_frames(positions, tangents, up)
+    return along[where], positions[where]
 
 
 def space_map(
