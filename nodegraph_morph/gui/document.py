@@ -8,6 +8,10 @@ on the undo stack. If the engine refused it, nothing is pushed, :attr:`refused`
 carries the reason (shown in the status bar) and :attr:`changed` is emitted
 anyway so views that already moved (a pipe dragged on the canvas) snap back.
 
+Several edits that form one user action (a viewport tool creating and wiring
+nodes, a paint stroke) are one undo step inside ``with document.macro(text):``;
+if the block raises, its edits are undone and dropped.
+
 A param edit that may merge (a slider drag) never waits for the evaluation
 thread: if the worker holds ``graph.lock``, the edit is kept (a newer value of
 the same param replaces it) and applied the moment the lock is free; any other
@@ -20,10 +24,11 @@ brought the stack back to its clean index.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import uuid
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -73,6 +78,7 @@ class Document(QObject):
         self._retry = QTimer(self)
         self._retry.setInterval(2)
         self._retry.timeout.connect(self._try_flush)
+        self._macro: list[Any] | None = None  # [text, begun] while a macro block runs
 
     # -- state -----------------------------------------------------------------------------
     @property
@@ -130,6 +136,9 @@ class Document(QObject):
             self._refuse(str(exc))
             return False
         command.applied_once = True
+        if self._macro is not None and not self._macro[1]:
+            self.undo_stack.beginMacro(self._macro[0])  # lazily: no edit, no empty step
+            self._macro[1] = True
         self.undo_stack.push(command)
         self.last_error = None
         self._check_modified()
@@ -157,11 +166,58 @@ class Document(QObject):
             self._refuse(str(exc))
             return None
 
+    @contextlib.contextmanager
+    def macro(self, text: str) -> Iterator[None]:
+        """Make every edit inside the ``with`` block ONE undo step named ``text``.
+
+        Nested blocks join the outermost one. A block that makes no edit leaves no
+        step. If the block raises, the edits it made are undone and dropped (nothing
+        is left to redo) and the exception propagates. Undo and redo are ignored
+        while a block runs.
+        """
+        if self._macro is not None:
+            yield
+            return
+        self.flush()
+        self._macro = [text, False]
+        try:
+            yield
+        except BaseException:
+            self._end_macro(rollback=True)
+            raise
+        self._end_macro(rollback=False)
+
+    @property
+    def in_macro(self) -> bool:
+        return self._macro is not None
+
+    def _end_macro(self, rollback: bool) -> None:
+        try:
+            self.flush()  # a deferred edit of this action belongs to its step
+        finally:
+            begun = self._macro is not None and self._macro[1]
+            self._macro = None
+        if not begun:
+            return
+        stack = self.undo_stack
+        stack.endMacro()
+        if rollback:
+            step = stack.command(stack.index() - 1)
+            step.undo()              # revert the edits (children in reverse order)
+            step.setObsolete(True)   # ... and let the stack delete the step
+            stack.undo()
+            self._check_modified()
+            self.changed.emit()
+
     def undo(self) -> None:
+        if self._macro is not None:
+            return
         self.flush()
         self.undo_stack.undo()
 
     def redo(self) -> None:
+        if self._macro is not None:
+            return
         self.flush()
         self.undo_stack.redo()
 
