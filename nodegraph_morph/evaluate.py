@@ -196,10 +196,8 @@ class Evaluator:
         target_node = graph.node(target)
         stats = EvalStats(target=target_node.name, frame=self.frame)
         t_start = time.perf_counter()
-        needed = nx.ancestors(graph.dag, target_node.id) | {target_node.id}
-        order = [n for n in graph.topological_order() if n in needed]
         try:
-            for node_id in order:
+            for node_id in graph.upstream_order(target_node.id):
                 if self.is_dirty(node_id):
                     self._compute(node_id, stats)
         finally:

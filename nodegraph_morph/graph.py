@@ -125,6 +125,8 @@ class Graph:
         self.lock = threading.RLock()
         self.revision = 0
         self._topo_cache: list[str] | None = None
+        self._upstream_cache: dict[str, list[str]] = {}
+        self._upstream_of: list[str] | None = None  # the order _upstream_cache was built on
         self._evaluator = Evaluator(self)
 
     # -- lookup ------------------------------------------------------------------------
@@ -190,6 +192,18 @@ class Graph:
                 nx.lexicographical_topological_sort(self.dag, key=lambda n: order[n])
             )
         return self._topo_cache
+
+    def upstream_order(self, node: NodeRef) -> list[str]:
+        """Ids of ``node`` and its ancestors in topological order (cached per topology)."""
+        nid = self.node(node).id
+        order = self.topological_order()
+        if self._upstream_of is not order:
+            self._upstream_cache, self._upstream_of = {}, order
+        cached = self._upstream_cache.get(nid)
+        if cached is None:
+            needed = nx.ancestors(self.dag, nid) | {nid}
+            cached = self._upstream_cache[nid] = [n for n in order if n in needed]
+        return cached
 
     # -- editing -----------------------------------------------------------------------
     def _edited(self) -> None:

@@ -10,13 +10,16 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 
 
-def python_blocks() -> list[str]:
+def python_block(containing: str) -> str:
+    """The README's Python code block that contains ``containing``."""
     text = (REPO / "README.md").read_text()
-    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    blocks = [b for b in re.findall(r"```python\n(.*?)```", text, flags=re.S) if containing in b]
+    assert len(blocks) == 1, f"expected one README block with {containing!r}"
+    return blocks[0]
 
 
 def test_the_api_example_runs(tmp_path: Path, monkeypatch, capsys):
-    code = python_blocks()[0].replace("data/meshes/", f"{REPO}/data/meshes/")
+    code = python_block("my_morph.json").replace("data/meshes/", f"{REPO}/data/meshes/")
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)
@@ -30,7 +33,7 @@ def test_the_node_type_example_registers_and_runs():
     from nodegraph_morph import registry
 
     namespace: dict = {}
-    exec(compile(python_blocks()[1], "README.md", "exec"), namespace)
+    exec(compile(python_block("studio.Offset"), "README.md", "exec"), namespace)
     try:
         import nodegraph_morph as ngm
 
@@ -42,3 +45,14 @@ def test_the_node_type_example_registers_and_runs():
         np.testing.assert_allclose(moved.vertices - original.vertices, [[1.0, 0.0, 0.0]] * 2930)
     finally:
         registry.unregister("studio.Offset")
+
+
+def test_the_curve_morph_example_runs_and_a_group_edit_recomputes_only_downstream(
+        monkeypatch, capsys):
+    code = python_block("morph.CurveMorph").replace("data/meshes/", f"{REPO}/data/meshes/")
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    g = namespace["g"]
+    assert g.last_stats.computed == ["jaw", "morph"]
+    moved = namespace["mesh"].vertices - g.evaluate("neutral").vertices
+    assert np.abs(moved).max() > 0.1
