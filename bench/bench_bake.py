@@ -5,9 +5,8 @@ The morph is ``morph.BaseCurves`` (every vertex, K = 2, Catmull-Rom) ->
 vertex travels for half the range, the windows sweeping across the mesh), on a
 generated 317 x 317 vertex sheet (100 489 vertices) morphing into a wave. The
 graph and its two meshes are written to a temporary directory and baked from
-the file, as the CLI does. The meshes are binary PLY: every worker reads them
-once, and an OBJ of 100k vertices takes seconds to parse (``meshio.parse_obj``
-reads line by line; the bench prints that cost too). The bakes:
+the file, as the CLI does. The meshes are binary PLY, which every worker reads
+once (the bench also prints what reading the same mesh as OBJ text costs). The bakes:
 
 * ``serial``: this process, frame after frame (incremental);
 * ``--workers 2``: two worker processes, a contiguous frame range each;
