@@ -177,11 +177,18 @@ class MainWindow(QtWidgets.QMainWindow):
             self.viewport.document = self.document
             self.viewport.drawn.connect(lambda ms: self.timeline.set_timing(draw_ms=ms))
             self.viewport.mode_changed.connect(self._on_viewport_mode)
+            self.viewport.tool_changed.connect(self._on_tool_changed)
             view_widget: QtWidgets.QWidget = self.viewport
         else:
             view_widget = QtWidgets.QLabel("3D viewport off (no OpenGL on this display)")
             view_widget.setAlignment(QtCore.Qt.AlignCenter)
         self.view_widget = view_widget
+
+        self.tools: Any = None
+        if self.viewport is not None:
+            from nodegraph_morph.gui.tool_menu import ToolController
+
+            self.tools = ToolController(self.viewport, lambda: self.document.graph)
 
         self._build_layout(view_widget)
         self._build_actions()
@@ -316,6 +323,31 @@ class MainWindow(QtWidgets.QMainWindow):
         play = bar.addMenu("&Playback")
         for name in ("play", "next_frame", "prev_frame", "first_frame"):
             play.addAction(self.actions[name])
+        if self.tools is not None:
+            self.tools_menu = bar.addMenu("&Tools")
+            self.tools_menu.aboutToShow.connect(self._fill_tools_menu)
+
+    def _fill_tools_menu(self) -> None:
+        """Registered viewport tools (their keys work while the viewport has the focus)."""
+        from nodegraph_morph.gui.tool_registry import ordered_names
+
+        menu = self.tools_menu
+        menu.clear()
+        active = self.viewport.tool.name if self.viewport.tool is not None else None
+        for name in ordered_names():
+            label, shortcut, _factory = self.tools.registry[name]
+            action = menu.addAction(f"{label}\t{shortcut}" if shortcut else label,
+                                    lambda n=name: (self.tools.activate(n),
+                                                    self.viewport.setFocus()))
+            action.setCheckable(True)
+            action.setChecked(name == active)
+        navigate = menu.addAction("Navigate only\tEsc", lambda: self.tools.activate(None))
+        navigate.setCheckable(True)
+        navigate.setChecked(active is None)
+        menu.addSeparator()
+        menu.addAction("Marking Menu\tQ (hold, in the viewport)",
+                       lambda: (self.viewport.setFocus(), self.tools.open_menu()))
+        menu.addAction("Shortcuts\tF1", lambda: self.tools.show_help())
 
     def _wire(self) -> None:
         doc = self.document
@@ -373,6 +405,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.setWindowTitle(f"{doc.title}[*] - nodegraph-morph")
         self.setWindowModified(doc.modified)
 
+    def _on_tool_changed(self, tool: Any) -> None:
+        if getattr(tool, "wants_curves", False):
+            self.request_evaluation()  # the tool needs this frame's curve sets
+
     def _on_viewport_mode(self, mode: str) -> None:
         self.set_view_mode(mode)
 
@@ -406,6 +442,7 @@ class MainWindow(QtWidgets.QMainWindow):
             serial=self._serial,
             color_mode=self.color_mode,
             normals=self.view_mode == "shaded",
+            curves=self.viewport is not None and self.viewport.wants_curves,
         )
 
     def request_evaluation(self) -> None:

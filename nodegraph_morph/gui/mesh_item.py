@@ -191,6 +191,9 @@ class MeshItem(BufferedItem):
         self.wire_color = (0.80, 0.83, 0.88, 1.0)
         self.point_size = 3.0
         self.cull_closed = True  # skip faces that never show on closed meshes
+        self.overlay_ids: np.ndarray | None = None
+        self.overlay_color = (1.0, 0.62, 0.12, 1.0)
+        self._shown_colors: np.ndarray | None = None
 
     # -- data -------------------------------------------------------------------------
     def set_mesh(self, topology: Topology, vertices: np.ndarray,
@@ -203,17 +206,52 @@ class MeshItem(BufferedItem):
         self.vertices = np.ascontiguousarray(vertices, dtype=np.float32)
         self.normals = None if normals is None else np.ascontiguousarray(normals, np.float32)
         self.colors = None if colors is None else np.ascontiguousarray(colors, np.float32)
+        self._shown_colors = None
         self.mark_dirty("positions", "normals", "colors")
+
+    def set_overlay(self, ids: np.ndarray | None,
+                    color: tuple[float, float, float, float] | None = None) -> None:
+        """Paint vertices ``ids`` (int array) in ``color`` over the feedback colours
+        (a tool's highlight, e.g. the vertices below a hovered curve); ``None`` clears.
+        Only the colour buffer is uploaded again."""
+        if ids is None and self.overlay_ids is None and color is None:
+            return
+        self.overlay_ids = None if ids is None else np.asarray(ids, dtype=np.intp)
+        if color is not None:
+            self.overlay_color = color
+        self._shown_colors = None
+        self.mark_dirty("colors")
+
+    def shown_colors(self) -> np.ndarray | None:
+        """(V, 4) float32 colours drawn: the feedback colours (or the surface colour) with
+        the overlay on top; ``None`` for the plain surface colour."""
+        if self.overlay_ids is None or self.vertices is None:
+            return self.colors
+        if self._shown_colors is None:
+            n = len(self.vertices)
+            if self.colors is not None and len(self.colors) == n:
+                out = self.colors.copy()
+            else:
+                base = self.wire_color if self.mode == "wireframe" else self.surface_color
+                out = np.empty((n, 4), dtype=np.float32)
+                out[:] = base
+            ids = self.overlay_ids[(self.overlay_ids >= 0) & (self.overlay_ids < n)]
+            out[ids] = self.overlay_color
+            self._shown_colors = out
+        return self._shown_colors
 
     def clear(self) -> None:
         self.topology = None
-        self.vertices = self.normals = self.colors = None
+        self.vertices = self.normals = self.colors = self._shown_colors = None
         self.update()
 
     def set_mode(self, mode: str) -> None:
         if mode not in DISPLAY_MODES:
             raise ValueError(f"display mode must be one of {', '.join(DISPLAY_MODES)}")
         self.mode = mode
+        if self.overlay_ids is not None:  # the overlay's base colour follows the mode
+            self._shown_colors = None
+            self.mark_dirty("colors")
         self.update()
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -227,7 +265,7 @@ class MeshItem(BufferedItem):
 
     def arrays(self) -> dict[str, np.ndarray | None]:
         return {
-            "positions": self.vertices, "normals": self.normals, "colors": self.colors,
+            "positions": self.vertices, "normals": self.normals, "colors": self.shown_colors(),
             "faces": self.topology.faces, "edges": self.topology.edges,
         }
 
@@ -240,7 +278,7 @@ class MeshItem(BufferedItem):
             enabled.append(_bind_attribute(res, "a_normal", "normals", 3))
         elif loc["a_normal"] >= 0:
             GL.glVertexAttrib3f(loc["a_normal"], 0.0, 0.0, 1.0)
-        if self.colors is not None and loc["a_color"] >= 0:
+        if self.shown_colors() is not None and loc["a_color"] >= 0:
             enabled.append(_bind_attribute(res, "a_color", "colors", 4))
         elif loc["a_color"] >= 0:
             color = self.wire_color if self.mode == "wireframe" else self.surface_color

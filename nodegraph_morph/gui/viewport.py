@@ -159,10 +159,13 @@ class Viewport(gl.GLViewWidget):
     Signals:
         drawn(float): a paint finished, with its time in milliseconds.
         mode_changed(str): the display mode changed.
+        tool_changed(object): another tool (or ``None``) is active; the window then
+            re-evaluates (a tool with ``wants_curves`` needs the curve sets).
     """
 
     drawn = Signal(float)
     mode_changed = Signal(str)
+    tool_changed = Signal(object)
 
     def __init__(self, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
@@ -296,7 +299,13 @@ class Viewport(gl.GLViewWidget):
         self._tool_drag = False
         if tool is not None:
             tool.activate(self)
+        self.tool_changed.emit(tool)
         self.update()
+
+    @property
+    def wants_curves(self) -> bool:
+        """Whether the active tool needs the curve sets of each evaluation."""
+        return bool(getattr(self._tool, "wants_curves", False))
 
     def depth_at(self, x: float, y: float) -> float | None:
         """NDC depth of the drawn surface at pixel (x, y), or ``None`` on the background."""

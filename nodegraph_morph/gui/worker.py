@@ -29,9 +29,10 @@ from PySide6.QtCore import QThread, Signal
 from nodegraph_morph.errors import NodeComputeError, NodegraphError
 from nodegraph_morph.graph import Graph
 from nodegraph_morph.gui.colors import Legend, feedback_colors, feedback_modes
-from nodegraph_morph.types import Mesh
+from nodegraph_morph.types import CurveSet, Mesh
 
-__all__ = ["EvalRequest", "EvalResult", "EvalWorker", "Topology", "evaluate_for_display"]
+__all__ = ["EvalRequest", "EvalResult", "EvalWorker", "Topology", "curve_morph_node",
+           "evaluate_for_display"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,9 @@ class EvalRequest:
         serial: increasing number; results carry it back.
         color_mode: feedback colour mode (see :mod:`nodegraph_morph.gui.colors`).
         normals: compute vertex normals (shaded display).
+        curves: also return the curve sets feeding the ``morph.CurveMorph`` node that
+            makes the displayed mesh (for the curve tools; copied, so it costs about
+            100 bytes per curve).
     """
 
     graph: Graph
@@ -51,6 +55,7 @@ class EvalRequest:
     serial: int = 0
     color_mode: str = "none"
     normals: bool = True
+    curves: bool = False
 
 
 @dataclass
@@ -158,6 +163,10 @@ class EvalResult:
         errors, warnings: per node id, from the engine after this evaluation.
         eval_ms: engine evaluation time; ``total_ms`` including copies and normals.
         stats: the engine's :class:`~nodegraph_morph.evaluate.EvalStats` summary text.
+        curve_node: id of the ``morph.CurveMorph`` node the curve sets feed (requested
+            with ``curves``: the display node or its nearest upstream CurveMorph).
+        curve_sets: ``(source node id, CurveSet copy)`` for each link into that node's
+            ``curves`` input, in link order (empty when not requested or not found).
     """
 
     serial: int
@@ -176,6 +185,8 @@ class EvalResult:
     eval_ms: float = 0.0
     total_ms: float = 0.0
     stats: str = ""
+    curve_node: str | None = None
+    curve_sets: tuple[tuple[str, CurveSet], ...] = ()
 
 
 class _TopologyCache:
@@ -236,10 +247,44 @@ def evaluate_for_display(request: EvalRequest, cache: _TopologyCache | None = No
             result.colors, result.legend = colors, legend
         elif mesh is not None and result.error is None:
             result.error = f"output '{request.port}' is not a mesh"
+        if request.curves and result.error is None and request.node_id is not None:
+            result.curve_node, result.curve_sets = _curve_sets(graph, request.node_id)
     if result.vertices is not None and request.normals:
         result.normals = result.topology.vertex_normals(result.vertices)
     result.total_ms = (time.perf_counter() - t0) * 1e3
     return result
+
+
+CURVE_MORPH = "morph.CurveMorph"
+
+
+def curve_morph_node(graph: Graph, node_id: str) -> str | None:
+    """The ``morph.CurveMorph`` that makes ``node_id``'s mesh: the node itself, else the
+    nearest one upstream (breadth first over its inputs), else ``None``."""
+    seen = {node_id}
+    frontier = [node_id]
+    while frontier:
+        for nid in frontier:
+            if graph.node(nid).type_name == CURVE_MORPH:
+                return nid
+        upstream = [link.src for nid in frontier for link in graph.links_into_node(nid)]
+        frontier = [n for n in dict.fromkeys(upstream) if n not in seen]
+        seen.update(frontier)
+    return None
+
+
+def _curve_sets(graph: Graph, node_id: str) -> tuple[str | None, tuple[tuple[str, CurveSet], ...]]:
+    """Copies of the curve sets into the CurveMorph behind ``node_id`` (call under the lock,
+    after evaluating ``node_id``: producers update their blocks in place)."""
+    morph = curve_morph_node(graph, node_id)
+    if morph is None:
+        return None, ()
+    out = []
+    for link in graph.links_into(morph, "curves"):
+        value = graph.evaluator.cached(link.src, link.src_port)
+        if isinstance(value, CurveSet):
+            out.append((link.src, value.copy()))
+    return morph, tuple(out)
 
 
 def _node_id(graph: Graph, name: str) -> str | None:
