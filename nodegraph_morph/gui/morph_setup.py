@@ -1,0 +1,320 @@
+"""Setting up a curve morph from the viewport: find its nodes, create and wire new ones.
+
+The viewport tools (select and create curves, group, paint timing) act on the
+*displayed morph*: the displayed node if it is a ``morph.CurveMorph``, else the
+nearest CurveMorph upstream of it. Everything here writes through a
+:class:`~nodegraph_morph.gui.document.Document`, each action inside one
+``document.macro`` (one undo step; a refused edit rolls the whole action back
+and raises :class:`SetupError` with the engine's reason).
+
+* :func:`create_base_curves`: a new ``morph.BaseCurves`` (``vertices`` =
+  ``indices`` or ``faces`` with the selected ids, K intermediate points, the
+  curve kind, ``up`` and units of an existing BaseCurves of the morph), its
+  ``source`` and ``target`` wired like that sibling's, its curves into the morph.
+* :func:`group_curves`: a new ``morph.Group`` between the chosen producers
+  (nodes feeding the morph's ``curves``) and the morph; ``direct`` mode when
+  every member has one control-point count, ``space`` mode otherwise.
+* :func:`ensure_timing_map`: the ``morph.TimingMap`` feeding the morph's timing,
+  created (``source = painted``) and wired if there is none.
+
+:func:`curve_ownership` tells, per vertex, which producer's curve moves it and
+whether that curve belongs to a group; :func:`setup_colors` turns that into
+the feedback colours of what is left to set up.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from nodegraph_morph.errors import NodegraphError
+from nodegraph_morph.graph import Graph, Link, Node
+from nodegraph_morph.gui.colors import HIGHLIGHT, NEUTRAL, Legend
+from nodegraph_morph.types import CurveSet, Mesh
+
+__all__ = [
+    "GROUPED",
+    "NO_CURVE",
+    "NO_GROUP",
+    "SELECTED",
+    "CurveOwnership",
+    "SetupError",
+    "create_base_curves",
+    "curve_ownership",
+    "ensure_timing_map",
+    "find_morph",
+    "group_curves",
+    "initial_painted_field",
+    "setup_colors",
+    "sibling_base_curves",
+]
+
+MORPH = "morph.CurveMorph"
+BASE_CURVES = "morph.BaseCurves"
+GROUP = "morph.Group"
+TIMING_MAP = "morph.TimingMap"
+
+#: Feedback colours (RGB in [0, 1]) of the setup state of each vertex.
+NO_CURVE = HIGHLIGHT                 # no curve moves it: orange, as in "covered" feedback
+NO_GROUP = (0.25, 0.62, 0.95)       # its curve is in no group: blue
+GROUPED = NEUTRAL                    # done: grey
+SELECTED = (1.0, 0.93, 0.35)        # selected in the tool: light yellow
+
+#: BaseCurves params a new node copies from an existing one of the morph.
+COPIED_PARAMS = ("kind", "alpha", "tension", "continuity", "bias", "end", "up", "offset_units")
+
+
+class SetupError(Exception):
+    """An action cannot be done (no morph shown, the engine refused an edit...)."""
+
+
+# -- finding nodes --------------------------------------------------------------------------
+def _upstream(graph: Graph, start: str) -> Iterable[Node]:
+    """Nodes from ``start`` upstream, breadth first (``start`` first)."""
+    seen = {start}
+    queue = deque([start])
+    while queue:
+        nid = queue.popleft()
+        yield graph.node(nid)
+        for link in graph.links_into_node(nid):
+            if link.src not in seen:
+                seen.add(link.src)
+                queue.append(link.src)
+
+
+def find_morph(graph: Graph, display_id: str | None) -> Node | None:
+    """The displayed CurveMorph, or the nearest one upstream of the displayed node."""
+    if display_id is None or not graph.has_node(display_id):
+        return None
+    return next((n for n in _upstream(graph, display_id) if n.type_name == MORPH), None)
+
+
+def producers(graph: Graph, morph_id: str) -> list[str]:
+    """Ids of the nodes feeding the morph's ``curves`` input, in input order."""
+    return [k.src for k in graph.links_into(morph_id, "curves")]
+
+
+def sibling_base_curves(graph: Graph, morph_id: str) -> Node | None:
+    """A BaseCurves node upstream of the morph (the nearest), to copy wiring and params from."""
+    return next((n for n in _upstream(graph, morph_id) if n.type_name == BASE_CURVES), None)
+
+
+def find_timing_map(graph: Graph, morph_id: str) -> Node | None:
+    """The TimingMap connected to the morph's ``timing`` input, if any."""
+    links = graph.links_into(morph_id, "timing")
+    if not links:
+        return None
+    node = graph.node(links[0].src)
+    return node if node.type_name == TIMING_MAP else None
+
+
+def _source_link(graph: Graph, morph_id: str) -> Link:
+    sibling = sibling_base_curves(graph, morph_id)
+    if sibling is None:
+        raise SetupError("the morph has no base curves yet: connect a morph.BaseCurves with "
+                         "its source and target meshes first")
+    links = graph.links_into(sibling.id, "source")
+    if not links:
+        raise SetupError(f"'{sibling.name}' has no source mesh connected")
+    return links[0]
+
+
+# -- ownership and feedback -----------------------------------------------------------------
+@dataclass
+class CurveOwnership:
+    """Which producer's curve moves each vertex.
+
+    Attributes:
+        producers: node ids feeding the morph's ``curves`` (in input order).
+        owner: (V,) int64 index into ``producers`` of the curve moving each vertex
+            (-1: none; the later curve wins, as in the morph).
+        grouped: (V,) bool: that curve belongs to a group.
+        point_counts: per producer, the control-point counts of its curves.
+    """
+
+    producers: list[str]
+    owner: np.ndarray
+    grouped: np.ndarray
+    point_counts: list[set[int]] = field(default_factory=list)
+
+    @property
+    def covered(self) -> np.ndarray:
+        return self.owner >= 0
+
+    def members_at(self, vertex_mask: np.ndarray) -> list[str]:
+        """Producers whose curves move any vertex of ``vertex_mask`` (V,) bool, in input order."""
+        hit = np.unique(self.owner[vertex_mask & (self.owner >= 0)])
+        return [self.producers[i] for i in hit]
+
+    def vertices_of(self, producer_ids: Iterable[str]) -> np.ndarray:
+        """(V,) bool: vertices moved by the given producers' curves."""
+        index = [i for i, p in enumerate(self.producers) if p in set(producer_ids)]
+        return np.isin(self.owner, index)
+
+
+def curve_ownership(graph: Graph, morph_id: str, vertex_count: int) -> CurveOwnership:
+    """Evaluate each producer of the morph's curves (cached outputs, under ``graph.lock``)."""
+    owner = np.full(vertex_count, -1, dtype=np.int64)
+    grouped = np.zeros(vertex_count, dtype=bool)
+    ids = producers(graph, morph_id)
+    counts: list[set[int]] = []
+    with graph.lock:
+        for i, nid in enumerate(ids):
+            try:
+                curves = graph.evaluate(nid, output="curves", copy=False)
+            except NodegraphError:
+                counts.append(set())
+                continue
+            if not isinstance(curves, CurveSet) or curves.vertex_count != vertex_count:
+                counts.append(set())
+                continue
+            counts.append({b.point_count for b in curves.blocks})
+            for block in curves.blocks:
+                owner[block.vertex_ids] = i
+                grouped[block.vertex_ids] = bool(block.group_path)
+    return CurveOwnership(ids, owner, grouped, counts)
+
+
+def setup_colors(ownership: CurveOwnership | None, vertex_count: int,
+                 selected: np.ndarray | None = None) -> tuple[np.ndarray, Legend]:
+    """RGBA (V, 4) float32: no curve (orange), curve without a group (blue), grouped
+    (grey), selected (yellow, on top); and the legend with the counts."""
+    rgb = np.empty((vertex_count, 3), dtype=np.float32)
+    rgb[:] = GROUPED
+    entries = []
+    if ownership is not None and ownership.owner.size == vertex_count:
+        no_curve = ~ownership.covered
+        no_group = ownership.covered & ~ownership.grouped
+        rgb[no_curve] = NO_CURVE
+        rgb[no_group] = NO_GROUP
+        entries = [(f"no curve ({int(no_curve.sum())})", NO_CURVE),
+                   (f"no group ({int(no_group.sum())})", NO_GROUP), ("grouped", GROUPED)]
+    if selected is not None and selected.shape[0] == vertex_count:
+        rgb[selected] = SELECTED
+        entries.append((f"selected ({int(selected.sum())})", SELECTED))
+    out = np.ones((vertex_count, 4), dtype=np.float32)
+    out[:, :3] = rgb
+    return out, Legend("setup", entries)
+
+
+# -- edits ----------------------------------------------------------------------------------
+def _check(ok: Any, document: Any, what: str) -> Any:
+    if ok is None or ok is False:
+        raise SetupError(f"{what}: {document.last_error or 'refused'}")
+    return ok
+
+
+def _below(x: float, ys_near: Sequence[float], gap: float = 150.0
+           ) -> tuple[float, float]:
+    return x, (max(ys_near) + gap) if ys_near else 0.0
+
+
+def create_base_curves(document: Any, morph_id: str, ids: np.ndarray, element: str, k: int,
+                       name: str = "curves") -> str:
+    """One undo step: a new BaseCurves over ``ids`` (vertex or face ids, ``element`` =
+    ``"vertices"`` or ``"faces"``) with K = ``k``, wired into the morph. Returns its id."""
+    graph: Graph = document.graph
+    ids = np.unique(np.asarray(ids, dtype=np.int64))
+    if ids.size == 0:
+        raise SetupError("nothing selected: select vertices or faces first")
+    source = _source_link(graph, morph_id)
+    sibling = sibling_base_curves(graph, morph_id)
+    assert sibling is not None
+    target = graph.links_into(sibling.id, "target")
+    if not target:
+        raise SetupError(f"'{sibling.name}' has no target mesh connected")
+    params: dict[str, Any] = {k_: sibling.params[k_] for k_ in COPIED_PARAMS}
+    params["intermediate"] = int(k)
+    if element == "faces":
+        params.update(vertices="faces", faces=ids)
+    else:
+        params.update(vertices="indices", indices=ids)
+    curve_nodes = [n for n in graph.nodes if n.type_name == BASE_CURVES]
+    x = sibling.position[0]
+    position = _below(x, [n.position[1] for n in curve_nodes if abs(n.position[0] - x)
+                                  < 100.0])
+    with document.macro(f"create base curves ({ids.size} {element})"):
+        nid = _check(document.add_node(BASE_CURVES, position, document.unique_name(name),
+                                       **params), document, "create base curves")
+        _check(document.change_links((), [
+            Link(source.src, source.src_port, nid, "source"),
+            Link(target[0].src, target[0].src_port, nid, "target"),
+            Link(nid, "curves", morph_id, "curves"),
+        ]), document, "wire the base curves")
+    return nid
+
+
+def group_curves(document: Any, morph_id: str, members: Sequence[str],
+                 point_counts: Sequence[set[int]] = (), name: str = "group") -> str:
+    """One undo step: a new Group of ``members`` (producers of the morph's curves), wired
+    between them and the morph. Returns its id."""
+    graph: Graph = document.graph
+    feeding = graph.links_into(morph_id, "curves")
+    chosen = [k for k in feeding if k.src in set(members)]
+    if not chosen:
+        raise SetupError("no curves selected: click or box-select vertices whose curves "
+                         "feed the morph")
+    counts = set().union(*point_counts) if point_counts else set()
+    mode = "direct" if len(counts) <= 1 else "space"
+    xs = [graph.node(k.src).position[0] for k in chosen]
+    ys = [graph.node(k.src).position[1] for k in chosen]
+    morph_x = graph.node(morph_id).position[0]
+    position = (max(xs) + min(250.0, max(morph_x - max(xs), 0.0) / 2.0 + 100.0),
+                float(np.mean(ys)))
+    with document.macro(f"group {len(chosen)} curve sets"):
+        gid = _check(document.add_node(GROUP, position, document.unique_name(name), mode=mode),
+                     document, "create the group")
+        _check(document.change_links(
+            chosen,
+            [Link(k.src, k.src_port, gid, "members") for k in chosen]
+            + [Link(gid, "curves", morph_id, "curves")]), document, "wire the group")
+    return gid
+
+
+def ensure_timing_map(document: Any, morph_id: str) -> str:
+    """The TimingMap feeding the morph's timing; created (painted, its mesh = the curves'
+    source mesh) and wired if there is none. Call inside the action's macro."""
+    graph: Graph = document.graph
+    node = find_timing_map(graph, morph_id)
+    if node is not None:
+        return node.id
+    if graph.links_into(morph_id, "timing"):
+        raise SetupError("the morph's timing comes from a node other than a TimingMap: "
+                         "nothing to paint")
+    source = _source_link(graph, morph_id)
+    mx, my = graph.node(morph_id).position
+    nid = _check(document.add_node(TIMING_MAP, (mx - 250.0, my + 250.0),
+                                   document.unique_name("timing"), source="painted"),
+                 document, "create the timing map")
+    _check(document.change_links((), [Link(source.src, source.src_port, nid, "mesh"),
+                                       Link(nid, "timing", morph_id, "timing")]),
+           document, "wire the timing map")
+    return nid
+
+
+def initial_painted_field(graph: Graph, timing_id: str) -> np.ndarray:
+    """(V,) the field to start painting from: the ``painted`` param, or (for another
+    source) the node's current source field, so switching to painting keeps the timing's
+    layout. Evaluates the node's mesh input (under ``graph.lock``)."""
+    from nodes.morph.timing_map import TimingMap
+
+    node = graph.node(timing_id)
+    with graph.lock:
+        links = graph.links_into(timing_id, "mesh")
+        if not links:
+            raise SetupError(f"'{node.name}' has no mesh connected")
+        mesh: Mesh = graph.evaluate(links[0].src, output=links[0].src_port, copy=False)
+        n = mesh.vertex_count
+        params = node.params
+        painted = params["painted"]
+        if params["source"] == "painted":
+            return np.array(painted, dtype=np.float64) if painted.size == n else np.zeros(n)
+        try:
+            field_ = TimingMap()._source_field(params, mesh, np.zeros(n))
+        except ValueError:
+            field_ = np.zeros(n)
+    return np.clip(np.asarray(field_, dtype=np.float64), 0.0, 1.0)
