@@ -49,6 +49,7 @@ __all__ = [
     "find_morph",
     "group_curves",
     "initial_painted_field",
+    "ownership_from_sets",
     "setup_colors",
     "sibling_base_curves",
 ]
@@ -156,27 +157,34 @@ class CurveOwnership:
         return np.isin(self.owner, index)
 
 
-def curve_ownership(graph: Graph, morph_id: str, vertex_count: int) -> CurveOwnership:
-    """Evaluate each producer of the morph's curves (cached outputs, under ``graph.lock``)."""
+def ownership_from_sets(curve_sets: Sequence[tuple[str, CurveSet | None]], vertex_count: int
+                        ) -> CurveOwnership:
+    """Ownership from ``(producer id, CurveSet)`` pairs in the morph's input order (what
+    an evaluation result carries in ``curve_sets``); a ``None`` set owns nothing."""
     owner = np.full(vertex_count, -1, dtype=np.int64)
     grouped = np.zeros(vertex_count, dtype=bool)
-    ids = producers(graph, morph_id)
     counts: list[set[int]] = []
+    for i, (_nid, curves) in enumerate(curve_sets):
+        if not isinstance(curves, CurveSet) or curves.vertex_count != vertex_count:
+            counts.append(set())
+            continue
+        counts.append({b.point_count for b in curves.blocks})
+        for block in curves.blocks:  # one assignment per block, later blocks win
+            owner[block.vertex_ids] = i
+            grouped[block.vertex_ids] = bool(block.group_path)
+    return CurveOwnership([nid for nid, _ in curve_sets], owner, grouped, counts)
+
+
+def curve_ownership(graph: Graph, morph_id: str, vertex_count: int) -> CurveOwnership:
+    """Evaluate each producer of the morph's curves (cached outputs, under ``graph.lock``)."""
+    sets: list[tuple[str, CurveSet | None]] = []
     with graph.lock:
-        for i, nid in enumerate(ids):
+        for nid in producers(graph, morph_id):
             try:
-                curves = graph.evaluate(nid, output="curves", copy=False)
+                sets.append((nid, graph.evaluate(nid, output="curves", copy=False)))
             except NodegraphError:
-                counts.append(set())
-                continue
-            if not isinstance(curves, CurveSet) or curves.vertex_count != vertex_count:
-                counts.append(set())
-                continue
-            counts.append({b.point_count for b in curves.blocks})
-            for block in curves.blocks:
-                owner[block.vertex_ids] = i
-                grouped[block.vertex_ids] = bool(block.group_path)
-    return CurveOwnership(ids, owner, grouped, counts)
+                sets.append((nid, None))
+    return ownership_from_sets(sets, vertex_count)
 
 
 def setup_colors(ownership: CurveOwnership | None, vertex_count: int,

@@ -72,6 +72,9 @@ STAGES: tuple[str, ...] = ("edit_curves", "group", "time", "sketch", "select_cur
 #: is skipped, so a tool still being written does not break the editor).
 TOOL_MODULES: list[str] = [
     "nodegraph_morph.gui.curve_tools",
+    "nodegraph_morph.gui.select_tool",
+    "nodegraph_morph.gui.paint_tool",
+    "nodegraph_morph.gui.sketch_tool",
 ]
 
 
