@@ -1,0 +1,125 @@
+"""Timing painting under Xvfb: real strokes on the viewport change the TimingMap's painted
+field exactly under the brush, one undo step per stroke."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from _drive import state
+from _morphscene import build_morph, drag, projected, settle, top_view
+from PySide6 import QtCore, QtTest
+
+from nodegraph_morph.gui import morph_setup as ms
+from nodegraph_morph.gui.paint_tool import TimingPaintTool
+
+pytestmark = pytest.mark.gl
+
+
+@pytest.fixture
+def scene(make_window, qtbot):
+    window = make_window(use_gl=True, threaded=False)
+    window.resize(1200, 800)
+    window.show()
+    qtbot.waitExposed(window)
+    ids = build_morph(window.document, n=30, covered=900)
+    top_view(window, qtbot)
+    tool = TimingPaintTool()
+    window.viewport.set_tool(tool)
+    settle(window, qtbot)
+    return window, ids, tool
+
+
+def _distance_to_path(px, path):
+    """(V,) pixel distance of each projected vertex to the polyline ``path``."""
+    best = np.full(len(px), np.inf)
+    for p, q in itertools.pairwise(path):
+        a, b = np.asarray(p, float), np.asarray(q, float)
+        t = np.clip(((px - a) @ (b - a)) / max(np.dot(b - a, b - a), 1e-12), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(px - (a + t[:, None] * (b - a)), axis=1))
+    return best
+
+
+def test_the_first_stroke_creates_a_painted_timing_map_in_one_step(scene, qtbot):
+    window, ids, tool = scene
+    doc, vp = window.document, window.viewport
+    assert window.color_mode == "timing_start"
+    before, count = state(doc.graph), doc.undo_stack.count()
+    w, h = vp.width(), vp.height()
+    drag(vp, [(w * 0.4, h * 0.5), (w * 0.5, h * 0.5)])
+    timing = ms.find_timing_map(doc.graph, ids["morph"])
+    assert timing is not None and timing.params["source"] == "painted"
+    assert doc.undo_stack.count() == count + 1 and tool.strokes == 1
+    assert timing.params["painted"].max() > 0.0
+    settle(window, qtbot)
+    mesh = doc.graph.evaluate(ids["morph"])
+    assert np.ptp(mesh.attributes["timing_start"]) > 0.0   # the heatmap has something to show
+    assert vp.legend.legend is not None and vp.legend.legend.title == "timing_start"
+    doc.undo()
+    assert state(doc.graph) == before
+
+
+def test_painting_changes_the_field_only_under_the_brush(scene, qtbot):
+    window, ids, tool = scene
+    doc, vp = window.document, window.viewport
+    with doc.macro("timing"):
+        tid = ms.ensure_timing_map(doc, ids["morph"])
+    rng = np.random.default_rng(0)
+    start = rng.uniform(0.2, 0.6, 900)
+    doc.set_params(tid, {"painted": start}, merge=False)
+    settle(window, qtbot)
+    w, h = vp.width(), vp.height()
+    path = [(w * 0.35, h * 0.45), (w * 0.5, h * 0.5), (w * 0.62, h * 0.4)]
+    px = projected(vp)
+    for key, mode in ((QtCore.Qt.Key_A, "add"), (QtCore.Qt.Key_D, "subtract"),
+                      (QtCore.Qt.Key_M, "smooth")):
+        QtTest.QTest.keyClick(vp, key)
+        assert tool.mode == mode
+        count = doc.undo_stack.count()
+        old = doc.graph.node(tid).params["painted"].copy()
+        drag(vp, path)
+        new = doc.graph.node(tid).params["painted"]
+        changed = new != old
+        d = _distance_to_path(px, path)
+        assert doc.undo_stack.count() == count + 1             # a stroke is one step
+        assert not changed[d > tool.radius + 0.5].any()         # nothing outside the brush
+        assert changed[d < tool.radius * 0.8].all()             # everything well inside
+        if mode == "add":
+            assert np.all(new[changed] > old[changed])
+        elif mode == "subtract":
+            assert np.all(new[changed] < old[changed])
+    doc.undo()
+    doc.undo()
+    doc.undo()
+    np.testing.assert_array_equal(doc.graph.node(tid).params["painted"], start)
+
+
+def test_brush_keys_and_wheel_change_radius_strength_and_units(scene, qtbot):
+    window, _ids, tool = scene
+    vp = window.viewport
+    r, s = tool.radius, tool.strength
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_BracketRight)
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Equal)
+    assert tool.radius > r and tool.strength > s
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_W)
+    assert tool.units == "world"
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_H)
+    assert window.color_mode == "timing_end"
+    vp.set_tool(None)
+    assert window.color_mode == "none"          # the heatmap was the tool's, not the user's
+
+
+def test_world_radius_paints_every_vertex_within_that_distance(scene, qtbot):
+    window, ids, tool = scene
+    doc, vp = window.document, window.viewport
+    tool.units = "world"
+    tool.world_radius = 0.3
+    w, h = vp.width(), vp.height()
+    centre = (w * 0.5, h * 0.5)
+    hit = vp.surface_point(*centre)
+    drag(vp, [centre, (centre[0] + 1, centre[1])])
+    timing = ms.find_timing_map(doc.graph, ids["morph"])
+    changed = timing.params["painted"] > 0
+    d = np.linalg.norm(vp.vertices.astype(float) - hit, axis=1)
+    assert not changed[d > 0.3 + 0.02].any() and changed[d < 0.25].all()
