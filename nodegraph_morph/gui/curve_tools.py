@@ -146,6 +146,7 @@ class CurveEditTool(ViewportTool):
         self.updates = 0
         self._drag: _Drag | None = None
         self._axis_key: int | None = None
+        self._shift_held = False
         self.group_lines = XRayLines(width=2.5, depth=11)
         self.group_points = XRayLines(size=9.0, depth=13)
         self.group_ends = XRayLines(size=5.0, depth=12)
@@ -530,7 +531,7 @@ class CurveEditTool(ViewportTool):
     def mouse_move(self, event: QtGui.QMouseEvent) -> bool:
         pos = event.position()
         if self._drag is not None:
-            shift = bool(event.modifiers() & QtCore.Qt.ShiftModifier)
+            shift = bool(event.modifiers() & QtCore.Qt.ShiftModifier) or self._shift_held
             self.drag_to(pos.x(), pos.y(), shift)
             return True
         if event.buttons() != QtCore.Qt.NoButton:
@@ -553,6 +554,9 @@ class CurveEditTool(ViewportTool):
         if key in AXES and not event.isAutoRepeat():
             self._axis_key = AXES[key]
             return True
+        if key == QtCore.Qt.Key_Shift:
+            self._shift_held = True
+            return False
         if event.modifiers() & ~QtCore.Qt.KeypadModifier:
             return False
         if key in (QtCore.Qt.Key_U, QtCore.Qt.Key_Up):
@@ -564,6 +568,9 @@ class CurveEditTool(ViewportTool):
         return False
 
     def key_release(self, event: QtGui.QKeyEvent) -> bool:
+        if event.key() == QtCore.Qt.Key_Shift:
+            self._shift_held = False
+            return False
         if event.key() in AXES and not event.isAutoRepeat():
             if self._axis_key == AXES[event.key()]:
                 self._axis_key = None

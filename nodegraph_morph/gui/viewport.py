@@ -172,6 +172,7 @@ class Viewport(gl.GLViewWidget):
         self.setBackgroundColor(BACKGROUND)
         self.setMinimumSize(200, 150)
         self.setFocusPolicy(QtCore.Qt.StrongFocus)
+        self.setMouseTracking(True)  # tools see moves without a button (hover)
         self.camera = Camera()
         self.mesh_item = MeshItem()
         self.addItem(self.mesh_item)
