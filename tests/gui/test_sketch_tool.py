@@ -1,0 +1,119 @@
+"""Sketch tool under Xvfb: clicks draw a reference polyline for a new SketchDeform node
+(the camera's view, the node's pixel conventions), handle drags bend it, each undoable."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _drive import state
+from _morphscene import drag, settle
+from PySide6 import QtCore, QtTest
+
+from nodegraph_morph.gui.sketch_tool import SketchTool
+
+pytestmark = pytest.mark.gl
+
+
+@pytest.fixture
+def scene(make_window, qtbot):
+    window = make_window(use_gl=True, threaded=False)
+    window.resize(1200, 800)
+    window.show()
+    qtbot.waitExposed(window)
+    doc = window.document
+    grid = doc.add_node("guitest.Grid", (-400, 0), "grid", n=30, size=2.0)
+    after = doc.add_node("guitest.Scale", (0, 0), "after", factor=1.0)
+    doc.connect(grid, "mesh", after, "mesh")
+    doc.set_display(grid)
+    vp = window.viewport
+    vp.camera.pitch, vp.camera.yaw = 89.9, 0.0   # looking down at the grid
+    vp.frame_all()
+    settle(window, qtbot)
+    tool = SketchTool()
+    vp.set_tool(tool)
+    settle(window, qtbot)
+    return window, {"grid": grid, "after": after}, tool
+
+
+def _click(vp, x, y):
+    QtTest.QTest.mouseClick(vp, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier,
+                            QtCore.QPoint(round(x), round(y)))
+
+
+def test_clicked_polyline_makes_a_sketch_node_with_the_camera_view(scene, qtbot):
+    window, ids, tool = scene
+    doc, vp = window.document, window.viewport
+    before, count = state(doc.graph), doc.undo_stack.count()
+    view = vp.camera.view()
+    w, h = vp.width(), vp.height()
+    clicks = [(w * 0.35, h * 0.5), (w * 0.45, h * 0.52), (w * 0.55, h * 0.5), (w * 0.62, h * 0.45)]
+    for x, y in clicks:
+        _click(vp, x, y)
+    assert tool.creating is not None
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Return)
+    assert tool.creating is None and len(tool.created) == 1
+    g = doc.graph
+    node = g.node(tool.created[0])
+    assert node.type_name == "sketch.SketchDeform" and node.params["space"] == "screen"
+    assert node.params["view"]["width"] == w and node.params["view"]["height"] == h
+    for key in ("eye", "target", "up"):
+        np.testing.assert_allclose(node.params["view"][key], view[key])
+    assert node.params["view"]["projection"] == view["projection"]
+    np.testing.assert_allclose(node.params["reference"], np.round(clicks))
+    # inserted after the displayed node, which feeds it; its consumer reads the sketch now
+    assert [(k.src, k.dst_port) for k in g.links_into(node.id)] == [(ids["grid"], "mesh")]
+    assert [k.src for k in g.links_into(ids["after"])] == [node.id]
+    assert doc.display_node().id == node.id
+    assert doc.undo_stack.count() == count + 1          # drawing was one step
+    settle(window, qtbot)
+    mesh = g.evaluate(node.id)
+    roi = mesh.attributes["roi"]
+    assert 0 < roi.sum() < roi.size
+    assert window.color_mode == "roi"
+    yellow = np.isclose(vp.mesh_item.colors[:, :3], (0.95, 0.85, 0.2), atol=1e-3).all(axis=1)
+    assert np.array_equal(yellow, roi)                  # the ROI is shown in colour
+    doc.undo()
+    assert state(doc.graph) == before
+
+
+def test_dragging_a_handle_bends_the_mesh_in_one_step(scene, qtbot):
+    window, ids, tool = scene
+    doc, vp = window.document, window.viewport
+    w, h = vp.width(), vp.height()
+    clicks = [(w * 0.35, h * 0.5), (w * 0.45, h * 0.5), (w * 0.55, h * 0.5), (w * 0.65, h * 0.5)]
+    for x, y in clicks:
+        _click(vp, x, y)
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Enter)
+    node_id = tool.created[0]
+    settle(window, qtbot)
+    count = doc.undo_stack.count()
+    before = state(doc.graph)
+    rest = doc.graph.evaluate(ids["grid"]).vertices
+    end = clicks[-1]
+    drag(vp, [end, (end[0], end[1] - 20), (end[0], end[1] - 50), (end[0], end[1] - 80)])
+    deformed = doc.graph.node(node_id).params["deformed"]
+    np.testing.assert_allclose(deformed[:-1], np.round(clicks[:-1]))
+    np.testing.assert_allclose(deformed[-1], np.round([end[0], end[1] - 80]))
+    assert doc.undo_stack.count() == count + 1
+    bent = doc.graph.evaluate(node_id)
+    moved = np.linalg.norm(bent.vertices - rest, axis=1) > 1e-6
+    assert moved.any() and not moved[~bent.attributes["roi"]].any()
+    doc.undo()
+    assert state(doc.graph) == before
+    # R resets the deformed polyline; Backspace and Esc while drawing
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_N)
+    _click(vp, w * 0.4, h * 0.3)
+    _click(vp, w * 0.5, h * 0.3)
+    _click(vp, w * 0.6, h * 0.3)
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Backspace)
+    second = doc.graph.node(tool.created[-1])
+    assert len(second.params["reference"]) == 2
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Escape)
+    assert not doc.graph.has_node(second.id) and state(doc.graph) == before
+
+
+def test_a_click_off_the_mesh_adds_no_point(scene, qtbot):
+    window, _ids, tool = scene
+    vp = window.viewport
+    _click(vp, 3, 3)
+    assert len(tool.points) == 0 and tool.creating is None
