@@ -471,7 +471,8 @@ class CurveEditTool(ViewportTool):
         drag.position = position
         drag.moved = True
         self._write(position - drag.start)
-        self._update_marker()
+        # no repaint of its own: the marker moves with the result this edit brings (one
+        # paint per update; a paint per mouse move would delay the result's paint)
         return position
 
     def _dominant_axis(self, origin: np.ndarray, dx: float, dy: float) -> int:

@@ -41,6 +41,8 @@ __all__ = ["MainWindow", "Prompts", "gl_available"]
 
 NO_GL_ENV = "NODEGRAPH_MORPH_NO_GL"
 FILE_FILTER = "nodegraph-morph graphs (*.json);;All files (*)"
+#: While a viewport tool drags, the node canvas syncs this long after the last edit (ms).
+CANVAS_SETTLE_MS = 250
 
 
 def gl_available() -> bool:
@@ -162,6 +164,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._serial = 0
         self._min_serial = 0
         self._paste_count = 0
+        self._last_status: tuple | None = None
         self._shut_down = False
         self.actions: dict[str, QtGui.QAction] = {}
 
@@ -184,6 +187,10 @@ class MainWindow(QtWidgets.QMainWindow):
             view_widget.setAlignment(QtCore.Qt.AlignCenter)
         self.view_widget = view_widget
 
+        self._canvas_timer = QtCore.QTimer(self)
+        self._canvas_timer.setSingleShot(True)
+        self._canvas_timer.setInterval(CANVAS_SETTLE_MS)
+        self._canvas_timer.timeout.connect(lambda: self.canvas.sync(self.document.graph))
         self.tools: Any = None
         if self.viewport is not None:
             from nodegraph_morph.gui.tool_menu import ToolController
@@ -373,7 +380,13 @@ class MainWindow(QtWidgets.QMainWindow):
     # -- reactions -------------------------------------------------------------------------
     def _on_changed(self) -> None:
         graph = self.document.graph
-        self.canvas.sync(graph)
+        if self.viewport is not None and getattr(self.viewport.tool, "dragging", False):
+            # a viewport drag edits one param many times a second: the node canvas (O(nodes)
+            # to sync and repaint) follows CANVAS_SETTLE_MS after the last edit, the mesh at once
+            self._canvas_timer.start()
+        else:
+            self._canvas_timer.stop()
+            self.canvas.sync(graph)
         s = graph.settings
         self.timeline.set_settings(s.frame_start, s.frame_end, s.fps)
         self.request_evaluation()
@@ -382,6 +395,7 @@ class MainWindow(QtWidgets.QMainWindow):
     def _on_replaced(self) -> None:
         self._min_serial = self._serial + 1
         self.last_result = None
+        self._last_status = None
         self._paste_count = 0
         if self.viewport is not None:
             self.viewport.document = self.document
@@ -467,8 +481,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self.last_result = result
         graph = self.document.graph
         display = display_id(graph) or result.node_id
-        self.canvas.set_status(result.errors, result.warnings, display)
-        self.properties.set_status(result.errors, result.warnings)
+        status = (result.errors, result.warnings, display)
+        if status != self._last_status:  # O(nodes) on the canvas: only when it changed
+            self._last_status = status
+            self.canvas.set_status(result.errors, result.warnings, display)
+            self.properties.set_status(result.errors, result.warnings)
         self.timeline.set_timing(eval_ms=result.eval_ms)
         if result.node_id is None:
             text = "nothing to display: flag a node with a mesh output (double click it)"
