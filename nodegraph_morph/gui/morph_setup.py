@@ -200,7 +200,8 @@ def setup_colors(ownership: CurveOwnership | None, vertex_count: int,
         rgb[no_curve] = NO_CURVE
         rgb[no_group] = NO_GROUP
         entries = [(f"no curve ({int(no_curve.sum())})", NO_CURVE),
-                   (f"no group ({int(no_group.sum())})", NO_GROUP), ("grouped", GROUPED)]
+                   (f"no group ({int(no_group.sum())})", NO_GROUP),
+                   (f"grouped ({int((ownership.covered & ownership.grouped).sum())})", GROUPED)]
     if selected is not None and selected.shape[0] == vertex_count:
         rgb[selected] = SELECTED
         entries.append((f"selected ({int(selected.sum())})", SELECTED))

@@ -161,9 +161,10 @@ class _PickTool(ViewportTool):
         vp = self.viewport
         if vp is None or vp.vertices is None:
             return
-        colors, _legend = ms.setup_colors(self.ownership, len(vp.vertices),
-                                          self.vertex_selection())
+        colors, legend = ms.setup_colors(self.ownership, len(vp.vertices),
+                                         self.vertex_selection())
         show_colors(vp, colors)
+        vp.legend.set_legend(legend if self.ownership is not None else None)
 
     # -- gestures ----------------------------------------------------------------------------
     def _element_points(self) -> np.ndarray | None:

@@ -208,6 +208,7 @@ class SketchTool(ViewportTool):
         self._drag: _Drag | None = None
         self._cursor: QtCore.QPointF | None = None
         self._previous_mode: str | None = None
+        self._shown: str | None = None
 
     # -- lifecycle -------------------------------------------------------------------------
     def activate(self, viewport: Any) -> None:
@@ -219,6 +220,7 @@ class SketchTool(ViewportTool):
             self._previous_mode = window.color_mode
             window.set_color_mode("roi")
         self.look_through()
+        self._shown = viewport.result.node_id if viewport.result is not None else None
 
     def deactivate(self) -> None:
         self.finish()
@@ -233,7 +235,16 @@ class SketchTool(ViewportTool):
         super().deactivate()
 
     def mesh_changed(self, result: EvalResult) -> None:
-        self.viewport.update()
+        """Keep looking through the sketch's view: showing another node (the new sketch)
+        frames the camera on it, which would move the polyline off its pixels."""
+        vp = self.viewport
+        if self.view is not None:
+            if not looks_through(vp.camera, self.view):
+                vp.camera.set_view(self.view)
+        elif result.node_id != self._shown:
+            self.look_through()
+        self._shown = result.node_id
+        vp.update()
 
     # -- the node edited -------------------------------------------------------------------
     def target(self) -> Any:

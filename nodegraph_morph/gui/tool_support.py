@@ -106,6 +106,7 @@ def restore_colors(viewport: Any) -> None:
     if item.vertices is None:
         return
     colors = None if result is None else result.colors
+    viewport.legend.set_legend(None if result is None else result.legend)
     item.colors = None if colors is None or len(colors) != len(item.vertices) else \
         np.ascontiguousarray(colors, dtype=np.float32)
     item.set_overlay(None)

@@ -91,7 +91,7 @@ def test_ownership_and_setup_colours_show_what_is_left(morph_doc):
     np.testing.assert_allclose(colors[60, :3], ms.NO_CURVE)
     np.testing.assert_allclose(colors[10, :3], ms.NO_GROUP)
     np.testing.assert_allclose(colors[5, :3], ms.SELECTED)
-    assert [e[0] for e in legend.entries] == ["no curve (60)", "no group (40)", "grouped",
+    assert [e[0] for e in legend.entries] == ["no curve (60)", "no group (40)", "grouped (0)",
                                               "selected (2)"]
 
 

@@ -43,6 +43,8 @@ def _click(vp, x, y):
 def test_clicked_polyline_makes_a_sketch_node_with_the_camera_view(scene, qtbot):
     window, ids, tool = scene
     doc, vp = window.document, window.viewport
+    vp.camera.zoom(0.7)   # showing the new node would frame the camera again: it must not
+    settle(window, qtbot)
     before, count = state(doc.graph), doc.undo_stack.count()
     view = vp.camera.view()
     w, h = vp.width(), vp.height()

@@ -1,0 +1,253 @@
+"""Screenshot sequences of the select, group, timing-paint and sketch tools.
+
+Run under a display (Xvfb is fine)::
+
+    xvfb-run -a -s "-screen 0 1600x1200x24" env QT_QPA_PLATFORM=xcb \\
+        python -m nodegraph_morph.gui.tool_screenshots [OUTPUT_DIR]
+
+Each sequence drives the real editor with mouse and key events on the viewport
+(as the GL tests do) and grabs the window after every step: files
+``tools_select_*.png``, ``tools_group_*.png``, ``tools_paint_timing_*.png`` and
+``tools_sketch_*.png`` (default ``docs/screenshots``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from PySide6 import QtCore, QtGui, QtTest
+
+from nodegraph_morph.gui.app import create_application
+
+__all__ = ["SEQUENCES", "take"]
+
+REPO = Path(__file__).resolve().parents[2]
+LEFT = QtCore.Qt.LeftButton
+
+
+def _pump(app, seconds: float) -> None:
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        app.processEvents()
+
+
+def _settle(app, window, seconds: float = 60.0) -> None:
+    deadline = time.perf_counter() + seconds
+    serial = window._serial
+    while time.perf_counter() < deadline:
+        app.processEvents()
+        vp = window.viewport
+        if window.last_result is not None and window.last_result.serial >= serial and \
+                vp.painted_serial >= window.last_result.serial and \
+                not window.document.has_deferred_edit:
+            break
+    _pump(app, 0.3)
+
+
+def _pt(x: float, y: float) -> QtCore.QPoint:
+    return QtCore.QPoint(round(x), round(y))
+
+
+class _Shots:
+    def __init__(self, app, window, output: Path, prefix: str) -> None:
+        self.app, self.window, self.output, self.prefix = app, window, output, prefix
+        self.count = 0
+        self.written: list[Path] = []
+
+    def __call__(self, label: str) -> None:
+        _settle(self.app, self.window)
+        self.window.viewport.update()
+        _pump(self.app, 0.2)
+        self.count += 1
+        path = self.output / f"{self.prefix}_{self.count}_{label}.png"
+        image = self.window.grab()
+        # the window grab misses what tools paint over the GL view: draw the view's frame
+        vp = self.window.viewport
+        painter = QtGui.QPainter(image)
+        origin = vp.mapTo(self.window, QtCore.QPoint(0, 0))
+        painter.drawImage(origin, vp.grabFramebuffer())
+        for child in (vp.legend, vp.message):   # the overlays on top, as on screen
+            if child.isVisible():
+                child.render(painter, origin + child.pos())
+        painter.end()
+        image.save(str(path))
+        self.written.append(path)
+        print(f"wrote {path}", flush=True)
+
+
+def _open_jaw(window, app, frame: float = 1.0) -> None:
+    window.splitter.setSizes([900, 600])
+    window.open_graph(REPO / "graphs" / "ict_jaw_morph.json")
+    window.timeline.set_frame(frame, emit=True)
+    _settle(app, window)
+    vp = window.viewport
+    vp.camera.yaw, vp.camera.pitch = 20.0, 5.0
+    vp.frame_all()
+    vp.camera.zoom(0.8)
+
+
+def _select(app, window, shot: _Shots) -> None:
+    from nodegraph_morph.gui.select_tool import CurveOptions
+
+    _open_jaw(window, app)
+    doc = window.document
+    doc.remove_nodes([doc.graph.node("rest_curves").id])   # the head and neck: no curves yet
+    doc.undo_stack.clear()
+    vp = window.viewport
+    window.tools.activate("select_curves")
+    tool = vp.tool
+    tool.ask = lambda *args: CurveOptions(k=0, skip_covered=True)
+    shot("setup_colours")
+    w, h = vp.width(), vp.height()
+    a, b = _pt(w * 0.30, h * 0.12), _pt(w * 0.72, h * 0.50)
+    QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, a)
+    QtTest.QTest.mouseMove(vp, _pt(w * 0.5, h * 0.4))
+    QtTest.QTest.mouseMove(vp, b)
+    shot("box_drag")
+    QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, b)
+    shot("selected")
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Return)
+    if tool.created:
+        window.canvas.select(tool.created)
+    shot("curves_created")
+
+
+def _group(app, window, shot: _Shots) -> None:
+    _open_jaw(window, app)
+    vp = window.viewport
+    window.tools.activate("group")
+    tool = vp.tool
+    shot("ungrouped_in_blue")
+    own = tool.ownership
+    rest = next(i for i, p in enumerate(own.producers)
+                if window.document.graph.node(p).name == "rest_curves")
+    head = next(i for i, p in enumerate(own.producers)
+                if window.document.graph.node(p).name == "head")
+    from nodegraph_morph.gui.tool_support import DepthSnapshot
+
+    px, visible = DepthSnapshot(vp).visible(vp.vertices.astype(float))
+    w, h = vp.width(), vp.height()
+    onscreen = visible & (px[:, 0] > 40) & (px[:, 0] < w - 40) & (px[:, 1] > 40) & \
+        (px[:, 1] < h - 40)
+    for index, mods in ((rest, QtCore.Qt.NoModifier), (head, QtCore.Qt.ShiftModifier)):
+        cand = np.flatnonzero((own.owner == index) & onscreen)
+        centre = np.array([w / 2, h / 2])
+        vid = cand[np.argmin(np.linalg.norm(px[cand] - centre, axis=1))]
+        QtTest.QTest.mouseClick(vp, LEFT, mods, _pt(*px[vid]))
+    shot("picked")
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Return)
+    if tool.created:
+        window.canvas.select(tool.created)
+    shot("grouped")
+
+
+def _paint(app, window, shot: _Shots) -> None:
+    _open_jaw(window, app, frame=1.0)
+    vp = window.viewport
+    window.tools.activate("time")
+    tool = vp.tool
+    tool.radius = 60.0
+    tool.strength = 0.6
+    shot("heatmap")
+    w, h = vp.width(), vp.height()
+    path = [(w * 0.30, h * 0.20), (w * 0.40, h * 0.16), (w * 0.52, h * 0.15),
+            (w * 0.62, h * 0.20)]
+    QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, _pt(*path[0]))
+    for a, b in itertools.pairwise(path):
+        for t in np.linspace(0.2, 1.0, 5):
+            QtTest.QTest.mouseMove(vp, _pt(*(np.add(a, t * np.subtract(b, a)))))
+            _pump(app, 0.03)
+    shot("stroke")
+    QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, _pt(*path[-1]))
+    QtTest.QTest.mouseMove(vp, _pt(w * 0.12, h * 0.85))
+    shot("after")
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_H)
+    shot("end_frames")
+
+
+def _sketch(app, window, shot: _Shots) -> None:
+    from nodegraph_morph.gui.sketch_tool import view_to_viewport
+
+    window.splitter.setSizes([900, 600])
+    window.open_graph(REPO / "graphs" / "sketch_cat_leg.json")
+    _settle(app, window)
+    doc = window.document
+    leg = doc.graph.node("bend_leg")
+    view, reference = leg.params["view"], np.asarray(leg.params["reference"])
+    doc.set_display(doc.graph.node("cat").id)
+    _settle(app, window)
+    vp = window.viewport
+    vp.camera.set_view(view)
+    window.tools.activate("sketch")
+    tool = vp.tool
+    shot("start")
+    size = (vp.width(), vp.height())
+    clicks = view_to_viewport(reference, view, size)
+    for x, y in clicks[:3]:
+        QtTest.QTest.mouseClick(vp, LEFT, QtCore.Qt.NoModifier, _pt(x, y))
+        _settle(app, window)
+    QtTest.QTest.mouseMove(vp, _pt(*clicks[3]))
+    shot("drawing_roi")
+    for x, y in clicks[3:]:
+        QtTest.QTest.mouseClick(vp, LEFT, QtCore.Qt.NoModifier, _pt(x, y))
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Return)
+    shot("reference_done")
+    end = clicks[-1]
+    QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, _pt(*end))
+    for t in np.linspace(0.1, 1.0, 10):
+        QtTest.QTest.mouseMove(vp, _pt(end[0] + 70 * t, end[1] - 45 * t))
+        _pump(app, 0.03)
+    QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, _pt(end[0] + 70, end[1] - 45))
+    if tool.created:
+        window.canvas.select(tool.created)
+    shot("bent")
+
+
+#: file prefix -> sequence.
+SEQUENCES: dict[str, Callable] = {
+    "tools_select": _select,
+    "tools_group": _group,
+    "tools_paint_timing": _paint,
+    "tools_sketch": _sketch,
+}
+
+
+def take(output: Path, names: list[str] | None = None) -> list[Path]:
+    """Run the sequences (all, or the prefixes named); return the files written."""
+    app = create_application()
+    from nodegraph_morph.gui.files import make_settings
+    from nodegraph_morph.gui.main_window import MainWindow
+
+    output.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for prefix, run in SEQUENCES.items():
+            if names and prefix not in names:
+                continue
+            for old in output.glob(f"{prefix}_*.png"):
+                old.unlink()
+            window = MainWindow(settings=make_settings(Path(tmp) / "settings.ini"),
+                                autosave_interval=0)
+            window.resize(1500, 900)
+            window.show()
+            _pump(app, 0.3)
+            try:
+                shots = _Shots(app, window, output, prefix)
+                run(app, window, shots)
+                written += shots.written
+            finally:
+                window.document.mark_saved()
+                window.close()
+                window.shutdown()
+    return written
+
+
+if __name__ == "__main__":
+    out = Path(sys.argv[1]) if len(sys.argv) > 1 else REPO / "docs" / "screenshots"
+    take(out, sys.argv[2:] or None)
