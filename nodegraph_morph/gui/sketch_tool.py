@@ -1,15 +1,17 @@
 """Sketch a deformation in the viewport: draw a reference polyline, then drag its copy.
 
-**Drawing** (a new ``sketch.SketchDeform``): click points on the mesh along the
-part to bend. The view is the camera at the first click
-(:meth:`Camera.view`: eye, target, up, projection, fov, ortho height, the
-viewport's width and height); points are stored in that view's pixels (origin
-top left, y down), as the node expects. At the second click the node is
-inserted after the displayed mesh node (its consumers now read the sketch) and
-takes the display flag; the region of interest is shown in colour (the node's
-``roi`` attribute) and follows every further click. Enter or a double click
-finishes, Backspace removes the last point, Esc cancels. The whole drawing is
-ONE undo step: later points merge into the step that created the node.
+**Drawing** (a new ``sketch.SketchDeform``): click points along the part to bend,
+starting on the mesh (the region of interest grows from under the first
+segment; the last point may lie past the tip of the limb, so all of it follows).
+The view is the camera at the first click (:meth:`Camera.view`: eye, target,
+up, projection, fov, ortho height, the viewport's width and height); points are
+stored in that view's pixels (origin top left, y down), as the node expects. At
+the second click the node is inserted after the displayed mesh node (its
+consumers now read the sketch) and takes the display flag; the region of
+interest is shown in colour (the node's ``roi`` attribute) and follows every
+further click. Enter or a double click finishes, Backspace removes the last
+point, Esc cancels. The whole drawing is ONE undo step: later points merge into
+the step that created the node.
 
 **Editing** (the displayed node is a SketchDeform): the camera looks through the
 node's view, the reference is drawn dashed and the deformed polyline with
@@ -286,8 +288,10 @@ class SketchTool(ViewportTool):
     # -- drawing ---------------------------------------------------------------------------
     def _add_point(self, pos: QtCore.QPointF) -> None:
         vp = self.viewport
-        if vp.surface_point(pos.x(), pos.y()) is None:
-            status(vp, "click on the mesh: the polyline runs along the part to bend")
+        if not len(self.points) and vp.surface_point(pos.x(), pos.y()) is None:
+            # the region grows from the mesh under the first segment; later points may
+            # pass the tip of the limb (then all of it follows)
+            status(vp, "start on the mesh: the polyline runs along the part to bend")
             return
         if self.view is None:
             self.view = vp.camera.view()
@@ -312,8 +316,7 @@ class SketchTool(ViewportTool):
             self._reset_drawing()
             return
         name = doc.unique_name("sketch")
-        x, y = shown.position
-        record = NodeRecord(doc.new_id(), SKETCH, name, (x + 250.0, y),
+        record = NodeRecord(doc.new_id(), SKETCH, name, _free_position(doc.graph, shown.position),
                             {"view": self.view, "reference": self.points.copy(),
                              "space": "screen"})
         try:
@@ -509,6 +512,15 @@ class SketchTool(ViewportTool):
             state = "Sketch: click points on the mesh along the part to bend"
             keys = "Enter/double click finish  Backspace remove  Esc cancel"
         draw_hud(painter, [state, keys])
+
+
+def _free_position(graph: Graph, after: tuple[float, float]) -> tuple[float, float]:
+    """A canvas position right of ``after`` that no node occupies (moving down)."""
+    x, y = after[0] + 250.0, after[1]
+    taken = np.array([n.position for n in graph.nodes], dtype=float).reshape(-1, 2)
+    while len(taken) and (np.abs(taken - [x, y]) < [180.0, 90.0]).all(axis=1).any():
+        y += 110.0
+    return x, y
 
 
 def _polyline(painter: QtGui.QPainter, px: np.ndarray, color: QtGui.QColor, style: Any,

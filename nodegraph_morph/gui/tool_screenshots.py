@@ -156,8 +156,8 @@ def _paint(app, window, shot: _Shots) -> None:
     tool.strength = 0.6
     shot("heatmap")
     w, h = vp.width(), vp.height()
-    path = [(w * 0.30, h * 0.20), (w * 0.40, h * 0.16), (w * 0.52, h * 0.15),
-            (w * 0.62, h * 0.20)]
+    path = [(w * 0.36, h * 0.55), (w * 0.45, h * 0.60), (w * 0.55, h * 0.60),
+            (w * 0.64, h * 0.55)]   # across the chin, which starts first: paint it later
     QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, _pt(*path[0]))
     for a, b in itertools.pairwise(path):
         for t in np.linspace(0.2, 1.0, 5):
@@ -180,7 +180,9 @@ def _sketch(app, window, shot: _Shots) -> None:
     doc = window.document
     leg = doc.graph.node("bend_leg")
     view, reference = leg.params["view"], np.asarray(leg.params["reference"])
+    doc.remove_nodes([leg.id])   # start from the plain cat
     doc.set_display(doc.graph.node("cat").id)
+    doc.undo_stack.clear()
     _settle(app, window)
     vp = window.viewport
     vp.camera.set_view(view)
@@ -188,7 +190,7 @@ def _sketch(app, window, shot: _Shots) -> None:
     tool = vp.tool
     shot("start")
     size = (vp.width(), vp.height())
-    clicks = view_to_viewport(reference, view, size)
+    clicks = view_to_viewport(reference, view, size)   # the last one is past the paw
     for x, y in clicks[:3]:
         QtTest.QTest.mouseClick(vp, LEFT, QtCore.Qt.NoModifier, _pt(x, y))
         _settle(app, window)
@@ -198,12 +200,15 @@ def _sketch(app, window, shot: _Shots) -> None:
         QtTest.QTest.mouseClick(vp, LEFT, QtCore.Qt.NoModifier, _pt(x, y))
     QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Return)
     shot("reference_done")
-    end = clicks[-1]
-    QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, _pt(*end))
-    for t in np.linspace(0.1, 1.0, 10):
-        QtTest.QTest.mouseMove(vp, _pt(end[0] + 70 * t, end[1] - 45 * t))
-        _pump(app, 0.03)
-    QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, _pt(end[0] + 70, end[1] - 45))
+    for index, (dx, dy) in ((3, (35, -10)), (4, (110, -55))):   # swing the paw forward
+        start = clicks[index]
+        QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, _pt(*start))
+        for t in np.linspace(0.1, 1.0, 10):
+            QtTest.QTest.mouseMove(vp, _pt(start[0] + dx * t, start[1] + dy * t))
+            _pump(app, 0.03)
+        QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier,
+                                  _pt(start[0] + dx, start[1] + dy))
+        _settle(app, window)
     if tool.created:
         window.canvas.select(tool.created)
     shot("bent")

@@ -114,8 +114,12 @@ def test_dragging_a_handle_bends_the_mesh_in_one_step(scene, qtbot):
     assert not doc.graph.has_node(second.id) and state(doc.graph) == before
 
 
-def test_a_click_off_the_mesh_adds_no_point(scene, qtbot):
+def test_the_polyline_starts_on_the_mesh_and_may_end_past_it(scene, qtbot):
     window, _ids, tool = scene
     vp = window.viewport
     _click(vp, 3, 3)
     assert len(tool.points) == 0 and tool.creating is None
+    w, h = vp.width(), vp.height()
+    _click(vp, w * 0.5, h * 0.5)
+    _click(vp, w * 0.5, 3)                               # past the grid's edge
+    assert tool.creating is not None and len(tool.points) == 2
