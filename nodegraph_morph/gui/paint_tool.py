@@ -219,10 +219,16 @@ class TimingPaintTool(ViewportTool):
         if centres.size == 0:
             return
         op = self._neighbour_mean() if st.mode == "smooth" else None
+        if self.units == "screen":  # only the vertices near this move can be hit
+            lo = centres.min(axis=0) - self.radius
+            hi = centres.max(axis=0) + self.radius
+            near = np.flatnonzero(st.visible & (st.pixels >= lo).all(axis=1)
+                                  & (st.pixels <= hi).all(axis=1))
+            near_px = st.pixels[near]
         for c in centres:
             if self.units == "screen":
-                rows, w = screen_dab(st.pixels, (c[0], c[1]), self.radius, st.visible,
-                                     self.falloff)
+                local, w = screen_dab(near_px, (c[0], c[1]), self.radius, None, self.falloff)
+                rows = near[local]
             else:
                 hit = st.depth.surface_point(c[0], c[1])
                 if hit is None:

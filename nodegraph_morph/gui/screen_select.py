@@ -33,10 +33,9 @@ def rect_mask(pixels: np.ndarray, a: tuple[float, float], b: tuple[float, float]
     px = np.asarray(pixels, dtype=np.float64)
     lo = np.minimum(a, b)
     hi = np.maximum(a, b)
-    finite = np.isfinite(px).all(axis=1)
+    x, y = px[:, 0], px[:, 1]  # column by column: much faster than .all(axis=1) on (N, 2)
     with np.errstate(invalid="ignore"):
-        inside = (px >= lo).all(axis=1) & (px <= hi).all(axis=1)
-    return inside & finite
+        return (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1])  # NaN: False
 
 
 def linear_depth(ndc: np.ndarray, near: float, far: float, perspective: bool) -> np.ndarray:
@@ -75,15 +74,14 @@ def visible_mask(pixels: np.ndarray, ndc_depth: np.ndarray, depth_buffer: np.nda
     col = np.where(inside, col, 0).astype(np.int64)
     row = np.where(inside, row, 0).astype(np.int64)
     r = int(neighbourhood)
-    if r > 0:  # farthest drawn depth around each pixel (a max filter, done by shifts)
-        padded = np.pad(depth_buffer, r, mode="edge")
-        farthest = np.full_like(depth_buffer, -np.inf)
-        for dy in range(2 * r + 1):
-            for dx in range(2 * r + 1):
-                np.maximum(farthest, padded[dy:dy + h, dx:dx + w], out=farthest)
-    else:
-        farthest = depth_buffer
-    drawn = farthest[row, col]
+    flat = depth_buffer.ravel()
+    rows = [np.clip(row + d, 0, h - 1) * w for d in range(-r, r + 1)]
+    cols = [np.clip(col + d, 0, w - 1) for d in range(-r, r + 1)]
+    drawn = flat[row * w + col]
+    for dy, rr in enumerate(rows):  # the farthest drawn depth around each point's pixel
+        for dx, cc in enumerate(cols):
+            if dy != r or dx != r:
+                np.maximum(drawn, flat[rr + cc], out=drawn)
     background = ~np.isfinite(drawn)
     surface = linear_depth(np.where(background, 0.0, drawn), near, far, perspective)
     mine = linear_depth(z, near, far, perspective)
