@@ -123,3 +123,48 @@ def test_world_radius_paints_every_vertex_within_that_distance(scene, qtbot):
     changed = timing.params["painted"] > 0
     d = np.linalg.norm(vp.vertices.astype(float) - hit, axis=1)
     assert not changed[d > 0.3 + 0.02].any() and changed[d < 0.25].all()
+
+
+def test_a_stroke_during_slow_evaluations_is_still_one_step_and_exact(make_window, qtbot):
+    """The worker thread holds the graph while a slow node evaluates: the stroke's param
+    edits wait (latest wins) and land in the stroke's one undo step when it ends."""
+    window = make_window(use_gl=True, threaded=True)
+    window.resize(1200, 800)
+    window.show()
+    qtbot.waitExposed(window)
+    doc, vp = window.document, window.viewport
+    ids = build_morph(doc, n=30, covered=900)
+    slow = doc.add_node("guitest.Slow", (400, 0), "slow", ms=40.0)
+    doc.connect(ids["morph"], "mesh", slow, "mesh")
+    doc.set_display(slow)
+    qtbot.waitUntil(lambda: vp.vertices is not None, timeout=10000)
+    vp.camera.pitch, vp.camera.yaw = 89.9, 0.0
+    vp.frame_all()
+    qtbot.waitUntil(lambda: window.last_result is not None
+                    and window.last_result.node_id == slow, timeout=10000)
+    tool = TimingPaintTool()
+    vp.set_tool(tool)
+    with doc.macro("timing"):
+        tid = ms.ensure_timing_map(doc, ids["morph"])
+    qtbot.wait(200)
+    count = doc.undo_stack.count()
+    w, h = vp.width(), vp.height()
+    path = [(w * 0.35 + 6 * i, h * 0.5 + 2 * i) for i in range(30)]
+    px = projected(vp)
+    QtTest.QTest.mousePress(vp, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier,
+                            QtCore.QPoint(round(path[0][0]), round(path[0][1])))
+    waited = 0
+    for x, y in path[1:]:
+        QtTest.QTest.mouseMove(vp, QtCore.QPoint(round(x), round(y)))
+        waited += doc.has_deferred_edit
+        qtbot.wait(5)
+    assert waited > 0                  # some edits did wait for the evaluation
+    QtTest.QTest.mouseRelease(vp, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier,
+                              QtCore.QPoint(round(path[-1][0]), round(path[-1][1])))
+    assert not doc.has_deferred_edit and doc.undo_stack.count() == count + 1
+    painted = doc.graph.node(tid).params["painted"]
+    d = _distance_to_path(px, path)
+    changed = painted > 0
+    assert not changed[d > tool.radius + 0.5].any() and changed[d < tool.radius * 0.8].all()
+    doc.undo()
+    assert doc.graph.node(tid).params["painted"].size == 0
