@@ -4,6 +4,8 @@ Feedback colours turn mesh attributes (see :class:`nodegraph_morph.types.Mesh`)
 into one RGBA colour per vertex, plus a :class:`Legend` that explains them:
 
 ``covered``            bool: vertices without a curve stand out in orange
+``setup``              from ``covered`` and ``ungrouped``: what is left to set up - no
+                       curve (orange), a curve in no group (blue), grouped (grey)
 ``group_id_<level>``   int (-1 = none): one colour per group, magenta for none
 ``timing_start``,      frames: heat ramp over the graph's frame range
 ``timing_end``
@@ -34,6 +36,7 @@ __all__ = [
     "feedback_modes",
     "heat_ramp",
     "port_color",
+    "setup_colors",
 ]
 
 #: Surface colour when no feedback mode is active (RGBA in [0, 1]).
@@ -41,6 +44,8 @@ BASE_COLOR = (0.72, 0.74, 0.78, 1.0)
 NEUTRAL = (0.42, 0.43, 0.46)
 HIGHLIGHT = (1.0, 0.55, 0.1)
 MISSING = (0.85, 0.1, 0.75)
+NO_GROUP = (0.25, 0.62, 0.95)
+SELECTED = (1.0, 0.93, 0.35)
 
 #: Canvas colour of each port type (RGB 0-255); other types get a colour from their name.
 PORT_COLORS: dict[str, tuple[int, int, int]] = {
@@ -60,7 +65,7 @@ FAMILY_COLORS: dict[str, tuple[int, int, int]] = {
 
 #: Feedback modes in menu order; ``group_id`` stands for every ``group_id_<level>``.
 FEEDBACK_MODES = (
-    "none", "covered", "group_id", "timing_start", "timing_end", "timing_progress",
+    "none", "covered", "setup", "group_id", "timing_start", "timing_end", "timing_progress",
     "roi", "bound_u", "color",
 )
 
@@ -153,6 +158,8 @@ def feedback_modes(attributes: Mapping[str, np.ndarray] | list[str]) -> list[str
     modes = ["none"]
     if "covered" in names:
         modes.append("covered")
+    if {"covered", "ungrouped"} <= names:
+        modes.append("setup")
     modes += sorted(n for n in names if n.startswith("group_id_"))
     for n in ("timing_start", "timing_end"):
         if n in names:
@@ -210,6 +217,12 @@ def feedback_colors(
         return _rgba(rgb), Legend(
             "covered", [("curve", NEUTRAL), (f"no curve ({count})", HIGHLIGHT)]
         )
+    if mode == "setup":
+        covered, ungrouped = get("covered"), get("ungrouped")
+        if covered is None or ungrouped is None:
+            return None, None
+        return setup_colors(covered.astype(bool).reshape(n, -1)[:, 0],
+                            ungrouped.astype(bool).reshape(n, -1)[:, 0])
     if mode.startswith("group_id_"):
         ids = get(mode)
         if ids is None:
@@ -265,3 +278,23 @@ def feedback_colors(
         rgba[:, : color.shape[1]] = np.clip(color, 0.0, 1.0)
         return rgba, Legend("color (attribute)")
     return None, None
+
+
+def setup_colors(covered: np.ndarray, ungrouped: np.ndarray,
+                 selected: np.ndarray | None = None) -> tuple[np.ndarray, Legend]:
+    """What is left to set up, per vertex (V,) bool masks: no curve (orange), a curve in
+    no group (blue), grouped (grey); ``selected`` (a tool's selection) in yellow on top.
+    Returns RGBA (V, 4) float32 and the legend with the counts."""
+    covered = np.asarray(covered, dtype=bool)
+    no_group = covered & np.asarray(ungrouped, dtype=bool)
+    rgb = np.empty((covered.shape[0], 3))
+    rgb[:] = NEUTRAL
+    rgb[~covered] = HIGHLIGHT
+    rgb[no_group] = NO_GROUP
+    entries = [(f"no curve ({int((~covered).sum())})", HIGHLIGHT),
+               (f"no group ({int(no_group.sum())})", NO_GROUP),
+               (f"grouped ({int((covered & ~no_group).sum())})", NEUTRAL)]
+    if selected is not None:
+        rgb[selected] = SELECTED
+        entries.append((f"selected ({int(np.count_nonzero(selected))})", SELECTED))
+    return _rgba(rgb), Legend("setup", entries)

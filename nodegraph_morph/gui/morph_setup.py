@@ -34,6 +34,9 @@ import numpy as np
 from nodegraph_morph.errors import NodegraphError
 from nodegraph_morph.graph import Graph, Link, Node
 from nodegraph_morph.gui.colors import HIGHLIGHT, NEUTRAL, Legend
+from nodegraph_morph.gui.colors import NO_GROUP as _NO_GROUP
+from nodegraph_morph.gui.colors import SELECTED as _SELECTED
+from nodegraph_morph.gui.colors import setup_colors as _setup_colors
 from nodegraph_morph.types import CurveSet, Mesh
 
 __all__ = [
@@ -61,9 +64,9 @@ TIMING_MAP = "morph.TimingMap"
 
 #: Feedback colours (RGB in [0, 1]) of the setup state of each vertex.
 NO_CURVE = HIGHLIGHT                 # no curve moves it: orange, as in "covered" feedback
-NO_GROUP = (0.25, 0.62, 0.95)       # its curve is in no group: blue
+NO_GROUP = _NO_GROUP                 # its curve is in no group: blue
 GROUPED = NEUTRAL                    # done: grey
-SELECTED = (1.0, 0.93, 0.35)        # selected in the tool: light yellow
+SELECTED = _SELECTED                 # selected in the tool: light yellow
 
 #: BaseCurves params a new node copies from an existing one of the morph.
 COPIED_PARAMS = ("kind", "alpha", "tension", "continuity", "bias", "end", "up", "offset_units")
@@ -190,24 +193,15 @@ def curve_ownership(graph: Graph, morph_id: str, vertex_count: int) -> CurveOwne
 def setup_colors(ownership: CurveOwnership | None, vertex_count: int,
                  selected: np.ndarray | None = None) -> tuple[np.ndarray, Legend]:
     """RGBA (V, 4) float32: no curve (orange), curve without a group (blue), grouped
-    (grey), selected (yellow, on top); and the legend with the counts."""
-    rgb = np.empty((vertex_count, 3), dtype=np.float32)
-    rgb[:] = GROUPED
-    entries = []
-    if ownership is not None and ownership.owner.size == vertex_count:
-        no_curve = ~ownership.covered
-        no_group = ownership.covered & ~ownership.grouped
-        rgb[no_curve] = NO_CURVE
-        rgb[no_group] = NO_GROUP
-        entries = [(f"no curve ({int(no_curve.sum())})", NO_CURVE),
-                   (f"no group ({int(no_group.sum())})", NO_GROUP),
-                   (f"grouped ({int((ownership.covered & ownership.grouped).sum())})", GROUPED)]
-    if selected is not None and selected.shape[0] == vertex_count:
-        rgb[selected] = SELECTED
-        entries.append((f"selected ({int(selected.sum())})", SELECTED))
-    out = np.ones((vertex_count, 4), dtype=np.float32)
-    out[:, :3] = rgb
-    return out, Legend("setup", entries)
+    (grey), selected (yellow, on top); and the legend with the counts
+    (:func:`nodegraph_morph.gui.colors.setup_colors`; no ownership: all grey)."""
+    sel = selected if selected is not None and selected.shape[0] == vertex_count else None
+    if ownership is None or ownership.owner.size != vertex_count:
+        covered = np.ones(vertex_count, dtype=bool)
+        ungrouped = np.zeros(vertex_count, dtype=bool)
+        colors, legend = _setup_colors(covered, ungrouped, sel)
+        return colors, Legend("setup", legend.entries[3:])
+    return _setup_colors(ownership.covered, ~ownership.grouped, sel)
 
 
 # -- edits ----------------------------------------------------------------------------------
