@@ -109,6 +109,7 @@ class TimingPaintTool(ViewportTool):
         self.strokes = 0
         self._stroke: _Stroke | None = None
         self._cursor: QtCore.QPointF | None = None
+        self._cursor_radius = 40.0
         self._operator: tuple[Any, Any] | None = None
         self._previous_mode: str | None = None
 
@@ -268,6 +269,9 @@ class TimingPaintTool(ViewportTool):
 
     def mouse_move(self, event: QtGui.QMouseEvent) -> bool:
         self._cursor = event.position()
+        # the circle's size is found here, not while painting (reading the depth buffer
+        # inside paintGL would switch GL contexts under the painter)
+        self._cursor_radius = self._radius_px(np.array([self._cursor.x(), self._cursor.y()]))
         if self._stroke is not None:
             self._paint_to(event.position())
         self.viewport.update()
@@ -298,6 +302,7 @@ class TimingPaintTool(ViewportTool):
             self.radius = float(np.clip(self.radius * factor, 2.0, 1000.0))
         else:
             self.world_radius = max(self.world_radius * factor, 1e-9)
+            self._cursor_radius *= factor
 
     def key_press(self, event: QtGui.QKeyEvent) -> bool:
         key = event.key()
@@ -315,6 +320,9 @@ class TimingPaintTool(ViewportTool):
             self.strength = min(self.strength * 1.25, 1.0)
         elif key == QtCore.Qt.Key_W:
             self.units = "world" if self.units == "screen" else "screen"
+            if self._cursor is not None:
+                self._cursor_radius = self._radius_px(np.array([self._cursor.x(),
+                                                                self._cursor.y()]))
         elif key == QtCore.Qt.Key_H:
             self._show_heatmap("timing_end" if self.heatmap == "timing_start"
                                else "timing_start")
@@ -332,7 +340,7 @@ class TimingPaintTool(ViewportTool):
         painter.setRenderHint(QtGui.QPainter.Antialiasing)
         cursor = self._cursor
         if cursor is not None:
-            r = self._radius_px(np.array([cursor.x(), cursor.y()]))
+            r = self.radius if self.units == "screen" else self._cursor_radius
             color = {"add": QtGui.QColor(255, 150, 90), "subtract": QtGui.QColor(110, 180, 255),
                      "smooth": QtGui.QColor(230, 230, 230)}[self.mode]
             painter.setPen(QtGui.QPen(color, 1.5))

@@ -168,3 +168,19 @@ def test_a_stroke_during_slow_evaluations_is_still_one_step_and_exact(make_windo
     assert not changed[d > tool.radius + 0.5].any() and changed[d < tool.radius * 0.8].all()
     doc.undo()
     assert doc.graph.node(tid).params["painted"].size == 0
+
+
+def test_the_world_brush_circle_shows_the_world_radius_where_the_cursor_is(scene, qtbot):
+    window, _ids, tool = scene
+    vp = window.viewport
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_W)
+    tool.world_radius = 0.2
+    centre = QtCore.QPoint(vp.width() // 2, vp.height() // 2)
+    QtTest.QTest.mouseMove(vp, centre)
+    settle(window, qtbot)                       # painting the circle reads no depth
+    hit = vp.surface_point(centre.x(), centre.y())
+    expected = 0.2 / vp.camera.pixel_size(hit)
+    assert tool._cursor_radius == pytest.approx(expected, rel=1e-6)
+    image = vp.grab_image()
+    ring = image[centre.y(), centre.x() + round(expected) - 2: centre.x() + round(expected) + 3]
+    assert (ring.astype(int)[:, 0] > 200).any()   # the orange circle is drawn at that radius
