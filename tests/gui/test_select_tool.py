@@ -151,3 +151,17 @@ def test_group_tool_groups_the_touched_curve_sets_in_one_step(scene, qtbot):
     assert np.isclose(vp.mesh_item.colors[200:260, :3], ms.GROUPED).all()
     doc.undo()
     assert state(doc.graph) == before
+
+
+def test_the_tools_are_registered_under_their_stage_keys(scene, qtbot):
+    from nodegraph_morph.gui.paint_tool import TimingPaintTool
+    from nodegraph_morph.gui.sketch_tool import SketchTool
+
+    window, _ids = scene
+    vp = window.viewport
+    vp.setFocus()
+    for key, cls in ((QtCore.Qt.Key_S, SelectTool), (QtCore.Qt.Key_G, GroupTool),
+                     (QtCore.Qt.Key_T, TimingPaintTool), (QtCore.Qt.Key_K, SketchTool)):
+        QtTest.QTest.keyClick(vp, key)
+        assert isinstance(vp.tool, cls)
+        assert vp.tool.help_lines and vp.tool.menu_actions()
