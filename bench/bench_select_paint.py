@@ -12,11 +12,21 @@ least any screen-space tool does per gesture):
 * *stroke*: 40 dabs along a 400-pixel path, as one mouse move of a fast stroke
   (the vertices near the move are found once, then each dab tests only those).
 
-The depth read-back itself (``glReadPixels`` of the frame) is not included: it
-needs a GL context; under Xvfb with Mesa it takes about as long as one frame.
+With a display (``xvfb-run -a -s "-screen 0 1600x1200x24" env QT_QPA_PLATFORM=xcb
+python -m bench select_paint``) the editor's whole way is timed too, on the ICT
+jaw morph (26.7k vertices) in a 1500 x 900 window, evaluating synchronously:
+
+* *depth read-back*: ``glReadPixels`` of the viewport's depth (once per gesture);
+* *box release*: a real mouse release of a box drag in the select tool
+  (projection, visibility, colours; the depth was read at the press);
+* *paint move*: one mouse move of a timing stroke (4 dabs), the param edit, the
+  incremental evaluation of TimingMap and CurveMorph and the heatmap colours.
 """
 
 from __future__ import annotations
+
+import os
+import time
 
 import numpy as np
 
@@ -96,3 +106,71 @@ def run(quick: bool = False) -> None:
             brush.apply_dab(field, near[local], w, "add", 0.01)
 
     report(f"stroke of {len(centres)} dabs", best_ms(stroke, repeat=3), base, "project")
+
+    if os.environ.get("QT_QPA_PLATFORM", "") not in ("offscreen", "minimal") and \
+            os.environ.get("DISPLAY"):
+        _editor(base)
+    else:
+        print("(no display: the editor figures are skipped)")
+
+
+def _editor(base: float) -> None:
+    import tempfile
+    from pathlib import Path
+
+    from PySide6 import QtCore, QtTest
+
+    from nodegraph_morph.gui.app import create_application
+    from nodegraph_morph.gui.files import make_settings
+    from nodegraph_morph.gui.main_window import MainWindow
+    from nodegraph_morph.gui.tool_support import read_depth_buffer
+
+    app = create_application()
+    repo = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        window = MainWindow(settings=make_settings(Path(tmp) / "s.ini"), threaded=False,
+                            autosave_interval=0)
+        window.resize(1500, 900)
+        window.show()
+        window.open_graph(repo / "graphs" / "ict_jaw_morph.json")
+        for _ in range(20):
+            app.processEvents()
+        vp = window.viewport
+        section(f"editor, ICT jaw morph ({len(vp.vertices)} vertices), viewport "
+                f"{vp.width()} x {vp.height()}")
+        report("depth read-back", best_ms(lambda: read_depth_buffer(vp)), base, "project")
+        window.tools.activate("select_curves")
+        w, h = vp.width(), vp.height()
+        left = QtCore.Qt.LeftButton
+        none = QtCore.Qt.NoModifier
+
+        def box() -> None:
+            QtTest.QTest.mousePress(vp, left, none, QtCore.QPoint(int(w * 0.3), int(h * 0.2)))
+            QtTest.QTest.mouseMove(vp, QtCore.QPoint(int(w * 0.7), int(h * 0.6)))
+            t0 = time.perf_counter()
+            QtTest.QTest.mouseRelease(vp, left, none, QtCore.QPoint(int(w * 0.7), int(h * 0.6)))
+            times.append((time.perf_counter() - t0) * 1e3)
+
+        times: list[float] = []
+        for _ in range(5):
+            box()
+        report("box release (select tool; depth read at the press)", min(times), base,
+               "project")
+        window.tools.activate("time")
+        tool = vp.tool
+        tool.radius = 50.0
+        times = []
+        step = 4 * 0.25 * tool.radius            # 4 dabs per move (spacing: radius / 4)
+        x0 = int(w * 0.2)
+        QtTest.QTest.mousePress(vp, left, none, QtCore.QPoint(x0, int(h * 0.55)))
+        for i in range(1, 13):
+            t0 = time.perf_counter()
+            QtTest.QTest.mouseMove(vp, QtCore.QPoint(int(x0 + i * step), int(h * 0.55)))
+            times.append((time.perf_counter() - t0) * 1e3)
+        QtTest.QTest.mouseRelease(vp, left, none, QtCore.QPoint(int(x0 + 12 * step),
+                                                                  int(h * 0.55)))
+        report("paint move (4 dabs, edit, evaluation, heatmap)", float(np.median(times)),
+               base, "project", target="< 33 ms")
+        window.document.mark_saved()
+        window.close()
+        window.shutdown()
