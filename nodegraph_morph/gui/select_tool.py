@@ -247,9 +247,25 @@ class _PickTool(ViewportTool):
             return True
         return False
 
+    def select_visible(self, op: str = "replace") -> None:
+        """Select every element seen now (Ctrl+A)."""
+        self._points = self._element_points()
+        if self._points is None:
+            return
+        self._depth = DepthSnapshot(self.viewport)
+        px, vis = self._visible()
+        w, h = self.viewport.width(), self.viewport.height()
+        self.hit(vis & rect_mask(px, (0.0, 0.0), (w, h)), op)
+        self._depth = None
+        self.recolor()
+
     def key_press(self, event: QtGui.QKeyEvent) -> bool:
         key = event.key()
         mods = event.modifiers() & ~QtCore.Qt.KeypadModifier
+        if key == QtCore.Qt.Key_A and mods == QtCore.Qt.ControlModifier:
+            self.select_visible()
+            self.viewport.update()
+            return True
         if mods:
             return False
         if key == QtCore.Qt.Key_B:
@@ -312,11 +328,12 @@ class SelectTool(_PickTool):
         ("Shift / Ctrl + drag", "add to / remove from the selection"),
         ("Click", "pick one; click on nothing: clear"),
         ("V", "vertices or faces"),
+        ("Ctrl+A", "select everything visible"),
         ("[  ]  /  Ctrl + wheel", "brush radius"),
         ("Enter", "create base curves of the selection (asks K)"),
         ("Esc", "clear the selection"),
     )
-    key_lines = ("B box  P paint  V vertices/faces  Shift add  Ctrl remove  "
+    key_lines = ("B box  P paint  V vertices/faces  Shift add  Ctrl remove  Ctrl+A all  "
                  "Enter create curves  Esc clear",)
 
     def __init__(self) -> None:
@@ -454,6 +471,7 @@ class GroupTool(_PickTool):
     help_lines = (
         ("Click / drag", "pick the curves of the touched vertices (box B / paint P)"),
         ("Shift / Ctrl + drag", "add to / remove from the picked curves"),
+        ("Ctrl+A", "pick every curve set seen"),
         ("Enter", "group the picked curves into a new Group node"),
         ("Esc", "clear"),
     )

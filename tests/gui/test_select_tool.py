@@ -165,3 +165,14 @@ def test_the_tools_are_registered_under_their_stage_keys(scene, qtbot):
         QtTest.QTest.keyClick(vp, key)
         assert isinstance(vp.tool, cls)
         assert vp.tool.help_lines and vp.tool.menu_actions()
+
+
+def test_ctrl_a_selects_everything_visible(scene, qtbot):
+    window, _ids = scene
+    vp = window.viewport
+    tool = _use(window, qtbot, SelectTool())
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_A, QtCore.Qt.ControlModifier)
+    w, h = vp.width(), vp.height()
+    on_screen = rect_mask(projected(vp), (0, 0), (w, h))
+    assert on_screen.sum() > 300
+    assert np.array_equal(tool.selection, on_screen)     # a flat grid seen from above
