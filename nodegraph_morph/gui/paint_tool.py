@@ -1,15 +1,19 @@
-"""Paint the timing of a curve morph on the mesh: when each vertex starts to move.
+"""Paint the timing of a curve morph on the mesh: when each vertex starts and ends.
 
-The brush paints the ``painted`` field of the ``morph.TimingMap`` that feeds the
-displayed morph's ``timing`` (one is created, ``source = painted``, if there is
-none). The field sets each vertex's **start**: ``start = start_frame + field *
-spread``; its **end** follows at ``start + duration`` (the TimingMap has one
-duration for all vertices), so painting moves the vertex's whole window. The
-tool shows the ``timing_start`` heatmap while active (``H`` switches to the
-``timing_end`` heatmap: the same field seen as the frame each vertex arrives).
+The brush paints the ``morph.TimingMap`` that feeds the displayed morph's
+``timing`` (one is created, ``source = painted``, if there is none). **H**
+switches what is painted, and the heatmap shown with it:
+
+* **start** (default, ``timing_start`` heatmap): the ``painted`` field, in
+  [0, 1], sets each vertex's start, ``start = start_frame + field * spread``;
+  the window keeps its duration, so painting moves the whole window;
+* **end** (``timing_end`` heatmap): the ``painted_duration`` field, in [-2, 2],
+  scales each vertex's duration by ``2 ** value`` and keeps its start, so
+  painting moves the end only (add = arrive later, subtract = sooner).
+
 A TimingMap with another source (constant, gradient, falloff) switches to
-``painted`` at the first stroke, starting from its current field, so nothing
-jumps.
+``painted`` at the first start stroke, starting from its current field, so
+nothing jumps.
 
 Brush (Blender's keys where they exist):
 
@@ -22,7 +26,7 @@ Brush (Blender's keys where they exist):
   not).
 
 A stroke is one undo step (:meth:`Document.macro`); the param changes only
-under the brush. The field stays in [0, 1].
+under the brush. Each field stays in its range (:data:`TARGETS`).
 """
 
 from __future__ import annotations
@@ -52,15 +56,20 @@ __all__ = ["TimingPaintTool"]
 
 LEFT = QtCore.Qt.LeftButton
 MODE_KEYS = {QtCore.Qt.Key_A: "add", QtCore.Qt.Key_D: "subtract", QtCore.Qt.Key_M: "smooth"}
+TARGETS = {  # what is painted -> (TimingMap param, field range, heatmap shown)
+    "start": ("painted", (0.0, 1.0), "timing_start"),
+    "end": ("painted_duration", (-2.0, 2.0), "timing_end"),
+}
 
 
 class _Stroke:
     """One stroke: the action's macro, the field being painted, the frozen view."""
 
-    def __init__(self, timing_id: str, field: np.ndarray, depth: DepthSnapshot,
+    def __init__(self, timing_id: str, param: str, field: np.ndarray, depth: DepthSnapshot,
                  vertices: np.ndarray, pixels: np.ndarray, visible: np.ndarray,
                  mode: str, macro: contextlib.ExitStack) -> None:
         self.timing_id = timing_id
+        self.param = param
         self.field = field
         self.depth = depth
         self.vertices = vertices
@@ -79,14 +88,15 @@ class TimingPaintTool(ViewportTool):
     Attributes:
         mode: ``add``, ``subtract`` or ``smooth``; radius: pixels (``units = "screen"``)
             or world units (``"world"``); strength: field change per dab at the centre.
-        heatmap: ``timing_start`` or ``timing_end`` (the feedback shown while active).
+        target: ``start`` or ``end`` (what is painted, :data:`TARGETS`); heatmap:
+            ``timing_start`` or ``timing_end`` (the feedback shown while active).
         strokes: strokes finished so far.
     """
 
     name = "time"
     label = "Paint timing"
     shortcut = "T"
-    help = "paint when vertices start: A add, D subtract, M smooth, [ ] radius, - = strength"
+    help = "paint when vertices start or end: H start/end, A add, D subtract, M smooth"
     help_lines = (
         ("Drag", "paint the timing field (later = start later)"),
         ("A / D / M", "add (later), subtract (earlier), smooth"),
@@ -94,7 +104,7 @@ class TimingPaintTool(ViewportTool):
         ("[  ]  /  Ctrl + wheel", "brush radius"),
         ("-  =  /  Shift + wheel", "brush strength"),
         ("W", "radius in screen pixels / world units"),
-        ("H", "heatmap of start / end frames"),
+        ("H", "paint start frames / end frames (the heatmap follows)"),
     )
 
     def __init__(self) -> None:
@@ -105,6 +115,7 @@ class TimingPaintTool(ViewportTool):
         self.world_radius = 0.1
         self.strength = 0.1
         self.falloff = "smooth"
+        self.target = "start"
         self.heatmap = "timing_start"
         self.strokes = 0
         self._stroke: _Stroke | None = None
@@ -189,12 +200,19 @@ class TimingPaintTool(ViewportTool):
         macro.enter_context(doc.macro(f"paint timing ({mode})"))
         try:
             tid = ms.ensure_timing_map(doc, morph)
-            field = ms.initial_painted_field(doc.graph, tid)
+            param = TARGETS[self.target][0]
+            if self.target == "start":
+                field = ms.initial_painted_field(doc.graph, tid)
+            else:
+                current = doc.graph.node(tid).params[param]
+                field = np.array(current, dtype=np.float64) if current.size == len(verts) \
+                    else np.zeros(len(verts))
             if field.shape[0] != len(verts):
                 raise ms.SetupError(f"the timing mesh has {field.shape[0]} vertices, the "
                                     f"shown mesh {len(verts)}")
-            if doc.graph.node(tid).params["source"] != "painted" and not doc.set_params(
-                    tid, {"source": "painted", "painted": field.copy()}, merge=False):
+            if self.target == "start" and doc.graph.node(tid).params["source"] != "painted" \
+                    and not doc.set_params(tid, {"source": "painted", "painted": field.copy()},
+                                           merge=False):
                 raise ms.SetupError(doc.last_error or "refused")
         except ms.SetupError as exc:
             macro.__exit__(type(exc), exc, exc.__traceback__)
@@ -204,7 +222,7 @@ class TimingPaintTool(ViewportTool):
         points = np.asarray(verts, dtype=np.float64)
         pixels, visible = depth.visible(points)
         doc.break_merge()
-        self._stroke = _Stroke(tid, field, depth, points, pixels, visible, mode, macro)
+        self._stroke = _Stroke(tid, param, field, depth, points, pixels, visible, mode, macro)
         return True
 
     def _paint_to(self, pos: QtCore.QPointF) -> None:
@@ -235,10 +253,11 @@ class TimingPaintTool(ViewportTool):
                 if hit is None:
                     continue
                 rows, w = world_dab(st.vertices, hit, self.world_radius, None, self.falloff)
-            apply_dab(st.field, rows, w, st.mode, self.strength, op)
+            lo, hi = TARGETS[self.target][1]
+            apply_dab(st.field, rows, w, st.mode, self.strength, op, lo, hi)
             st.touched[rows] = True
         # the latest value wins; while the evaluation runs the edit waits (merged)
-        self.viewport.document.set_params(st.timing_id, {"painted": st.field.copy()},
+        self.viewport.document.set_params(st.timing_id, {st.param: st.field.copy()},
                                           merge=True)
 
     def _end_stroke(self) -> None:
@@ -324,8 +343,9 @@ class TimingPaintTool(ViewportTool):
                 self._cursor_radius = self._radius_px(np.array([self._cursor.x(),
                                                                 self._cursor.y()]))
         elif key == QtCore.Qt.Key_H:
-            self._show_heatmap("timing_end" if self.heatmap == "timing_start"
-                               else "timing_start")
+            if self._stroke is None:
+                self.target = "end" if self.target == "start" else "start"
+                self._show_heatmap(TARGETS[self.target][2])
         else:
             return False
         self.viewport.update()
@@ -348,15 +368,15 @@ class TimingPaintTool(ViewportTool):
             painter.drawEllipse(cursor, r, r)
             painter.setPen(QtGui.QPen(color, 1.0, QtCore.Qt.DotLine))
             painter.drawEllipse(cursor, r * 0.5, r * 0.5)   # where the smooth falloff is 0.5
-        frames = self.frames_per_unit()
+        frames = self.frames_per_unit() if self.target == "start" else None
         size = f"{self.radius:.0f} px" if self.units == "screen" else \
             f"{self.world_radius:.3g} units"
         strength = f"{self.strength:.3f}" + (f" (= {self.strength * frames:.2g} frames)"
                                              if frames else "")
         target = "" if self._morph() else "   (display a curve morph)"
         draw_hud(painter, [
-            f"Paint timing: {self.mode}, radius {size}, strength {strength}, "
-            f"heatmap {self.heatmap.replace('timing_', '')}{target}",
+            f"Paint timing {self.target}: {self.mode}, radius {size}, strength {strength}"
+            + (" (log2 of the duration)" if self.target == "end" else "") + target,
             "A add  D subtract  M smooth  Ctrl subtract  Shift smooth  [ ] radius  "
             "- = strength  W screen/world  H start/end",
         ])

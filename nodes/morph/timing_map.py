@@ -12,7 +12,10 @@ Pipeline, per vertex (field values are dimensionless, frames are frames):
    ``smooth_factor`` over the mesh edges (scipy.sparse);
 3. ``d = d * scale + offset``, then clamped to [``clamp_min``, ``clamp_max``]
    when ``clamp`` is on;
-4. **window**: ``start = start_frame + d * spread``, ``end = start + duration``;
+4. **window**: ``start = start_frame + d * spread``, ``end = start + duration *
+   2 ** e`` where ``e`` is the ``painted_duration`` array (one value per vertex,
+   empty = zeros): painting ``e`` moves a vertex's end and keeps its start
+   (+1 takes twice as long, -1 half as long; the window never becomes empty);
 5. **shift** both by ``shift_steps`` preset increments (a frame, a second at
    the graph's fps, a tenth of the graph's frame range).
 
@@ -26,7 +29,7 @@ The easing maps normalised time to the curve parameter (see
 :mod:`nodegraph_morph.geometry.easing`).
 
 Incremental: the output reports exactly the vertices whose start or end
-changed. Repainting part of a ``painted`` source recomputes only the repainted
+changed; repainting ``painted_duration`` recomputes only the repainted ends. Repainting part of a ``painted`` source recomputes only the repainted
 vertices and the rings the smoothing spreads them over (cached smoothing
 iterates, bitwise equal to a full recompute).
 """
@@ -94,6 +97,9 @@ class TimingMap(NodeType):
               choices=("euclidean", "geodesic")),
         Param("painted", "array", np.zeros(0), "painted field, one value per vertex "
               "(empty = zeros)", shape=(None,)),
+        Param("painted_duration", "array", np.zeros(0), "painted end: per-vertex log2 "
+              "factor of the duration (end = start + duration * 2**value; empty = zeros)",
+              shape=(None,)),
         Param("smooth_iterations", "int", 0, "Laplacian smoothing steps of the field",
               minimum=0, maximum=1000),
         Param("smooth_factor", "float", 0.5, "strength of one smoothing step", minimum=0.0,
@@ -133,18 +139,27 @@ class TimingMap(NodeType):
         settings = (ctx.settings.frame_start, ctx.settings.frame_end, ctx.settings.fps)
         incremental = incremental and settings == getattr(self, "settings", None)
         self.settings = settings
-        if (incremental and p["source"] == "painted"
+        exponent = self._per_vertex(p, "painted_duration", mesh.vertex_count)
+        if (incremental and set(ctx.changed_params) == {"painted_duration"}
+                and easing == self.easing):
+            rows = np.flatnonzero(exponent != self.exponent)
+            start, end = self.start, self.end.copy()
+            end[rows] = self.start[rows] + self._duration(p, ctx.settings) * np.exp2(
+                exponent[rows])
+            changes = Changes.rows(rows[end[rows] != self.end[rows]], assume_unique=True)
+            ctx.report_rows(rows.size)
+        elif (incremental and p["source"] == "painted"
                 and set(ctx.changed_params) <= {"painted"} and easing == self.easing):
             region = self._repaint(painted, mesh)
             start, end = self.start.copy(), self.end.copy()
             start[region], end[region] = self._windows(
-                self._post(self.iterates[-1][region], p), p, ctx.settings)
+                self._post(self.iterates[-1][region], p), p, ctx.settings, exponent[region])
             moved = (start[region] != self.start[region]) | (end[region] != self.end[region])
             changes = Changes.rows(region[moved], assume_unique=True)
             ctx.report_rows(region.size)
         else:
             field = self._full_field(p, mesh, painted)
-            start, end = self._windows(field, p, ctx.settings)
+            start, end = self._windows(field, p, ctx.settings, exponent)
             if incremental and easing == getattr(self, "easing", None):
                 rows = np.flatnonzero((start != self.start) | (end != self.end))
                 changes = Changes.rows(rows, assume_unique=True)
@@ -153,7 +168,7 @@ class TimingMap(NodeType):
         for array in (start, end):
             array.flags.writeable = False
         self.topology = mesh.topology_key
-        self.start, self.end, self.easing = start, end, easing
+        self.start, self.end, self.easing, self.exponent = start, end, easing, exponent
         ctx.set_changes("timing", changes)
         return {"timing": Timing(start, end, easing)}
 
@@ -166,14 +181,18 @@ class TimingMap(NodeType):
             raise ValueError(f"param 'easing_points': {exc}") from None
 
     @staticmethod
-    def _painted(p: Any, n: int) -> np.ndarray:
-        painted = p["painted"]
-        if painted.size == 0:
+    def _per_vertex(p: Any, name: str, n: int) -> np.ndarray:
+        """A per-vertex array param (V,); empty means zeros."""
+        values = p[name]
+        if values.size == 0:
             return np.zeros(n)
-        if painted.shape[0] != n:
-            raise ValueError(f"param 'painted' has {painted.shape[0]} values, the mesh has "
+        if values.shape[0] != n:
+            raise ValueError(f"param '{name}' has {values.shape[0]} values, the mesh has "
                              f"{n} vertices")
-        return painted
+        return values
+
+    def _painted(self, p: Any, n: int) -> np.ndarray:
+        return self._per_vertex(p, "painted", n)
 
     def _operator(self, mesh: Mesh, factor: float) -> Any:
         key = (mesh.topology_key, factor)
@@ -256,15 +275,23 @@ class TimingMap(NodeType):
         return field
 
     @staticmethod
-    def _windows(field: np.ndarray, p: Any, settings: Any) -> tuple[np.ndarray, np.ndarray]:
+    def _duration(p: Any, settings: Any) -> float:
         span = settings.frame_end - settings.frame_start
-        start_frame = settings.frame_start if p["start_frame"] is None else p["start_frame"]
-        spread = 0.5 * span if p["spread"] is None else p["spread"]
         duration = 0.5 * span if p["duration"] is None else p["duration"]
         if not duration > 0.0:
             raise ValueError(f"the window duration must be > 0 frames, got {duration:g} (set "
                              "param 'duration', or give the graph a frame range)")
+        return float(duration)
+
+    @classmethod
+    def _windows(cls, field: np.ndarray, p: Any, settings: Any, exponent: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Start and end frames (V,) from the field and the duration exponents (V,)."""
+        span = settings.frame_end - settings.frame_start
+        start_frame = settings.frame_start if p["start_frame"] is None else p["start_frame"]
+        spread = 0.5 * span if p["spread"] is None else p["spread"]
+        duration = cls._duration(p, settings)
         shift = shift_frames(p["shift_steps"], p["shift_increment"], settings)
         start = (start_frame + shift) + field * spread
-        end = start + duration
+        end = start + duration * np.exp2(exponent)
         return start, end

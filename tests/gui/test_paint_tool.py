@@ -105,7 +105,7 @@ def test_brush_keys_and_wheel_change_radius_strength_and_units(scene, qtbot):
     QtTest.QTest.keyClick(vp, QtCore.Qt.Key_W)
     assert tool.units == "world"
     QtTest.QTest.keyClick(vp, QtCore.Qt.Key_H)
-    assert window.color_mode == "timing_end"
+    assert window.color_mode == "timing_end" and tool.target == "end"
     vp.set_tool(None)
     assert window.color_mode == "none"          # the heatmap was the tool's, not the user's
 
@@ -184,3 +184,35 @@ def test_the_world_brush_circle_shows_the_world_radius_where_the_cursor_is(scene
     image = vp.grab_image()
     ring = image[centre.y(), centre.x() + round(expected) - 2: centre.x() + round(expected) + 3]
     assert (ring.astype(int)[:, 0] > 200).any()   # the orange circle is drawn at that radius
+
+
+def test_painting_end_frames_moves_ends_under_the_brush_and_keeps_every_start(scene, qtbot):
+    window, ids, tool = scene
+    doc, vp = window.document, window.viewport
+    with doc.macro("timing"):
+        tid = ms.ensure_timing_map(doc, ids["morph"])
+    doc.set_params(tid, {"source": "painted", "painted": np.full(900, 0.3)}, merge=False)
+    settle(window, qtbot)
+    before = doc.graph.evaluate(ids["morph"])
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_H)
+    assert tool.target == "end" and window.color_mode == "timing_end"
+    count = doc.undo_stack.count()
+    w, h = vp.width(), vp.height()
+    path = [(w * 0.4, h * 0.5), (w * 0.55, h * 0.5)]
+    px = projected(vp)
+    drag(vp, path)
+    assert doc.undo_stack.count() == count + 1
+    node = doc.graph.node(tid)
+    np.testing.assert_array_equal(node.params["painted"], np.full(900, 0.3))  # starts kept
+    exponent = node.params["painted_duration"]
+    d = _distance_to_path(px, path)
+    assert not (exponent[d > tool.radius + 0.5] != 0).any()
+    assert (exponent[d < tool.radius * 0.8] > 0).all()
+    settle(window, qtbot)
+    after = doc.graph.evaluate(ids["morph"])
+    np.testing.assert_array_equal(after.attributes["timing_start"],
+                                  before.attributes["timing_start"])
+    later = after.attributes["timing_end"] > before.attributes["timing_end"]
+    np.testing.assert_array_equal(later, exponent > 0)
+    doc.undo()
+    assert doc.graph.node(tid).params["painted_duration"].size == 0

@@ -49,6 +49,8 @@ operation = st.one_of(
     st.tuples(st.just("paint"), st.lists(st.integers(0, V - 1), min_size=1, max_size=5),
               st.floats(0, 1, allow_nan=False)),
     st.tuples(st.just("target"), st.integers(0, V - 1), vec),
+    st.tuples(st.just("duration"), st.lists(st.integers(0, V - 1), min_size=1, max_size=5),
+              st.floats(-2, 2, allow_nan=False)),
 )
 
 
@@ -68,6 +70,11 @@ def apply(g: ngm.Graph, op: tuple, state: dict) -> None:
         painted = np.array(g.node("tm").params["painted"])
         painted[op[1]] = op[2]
         g.set_param("tm", "painted", painted)
+    elif kind == "duration":
+        exponent = np.array(g.node("tm").params["painted_duration"]) if \
+            g.node("tm").params["painted_duration"].size else np.zeros(V)
+        exponent[op[1]] = op[2]
+        g.set_param("tm", "painted_duration", exponent)
     else:
         target = np.array(g.node("dst").params["vertices"])
         target[op[1]] += op[2]

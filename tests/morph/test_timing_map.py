@@ -100,3 +100,25 @@ def test_repainting_part_reports_only_the_repainted_vertices_even_with_smoothing
     assert np.array_equal(incremental.start, fresh.start)
     assert np.array_equal(incremental.end, fresh.end)
     assert not np.array_equal(full.start, incremental.start)
+
+
+def test_painting_the_duration_moves_ends_only_and_only_where_painted():
+    g, tm, v = timing_graph(source="gradient", axis=(1, 0, 0), spread=10.0, duration=4.0)
+    before = g.evaluate(tm)
+    exponent = np.zeros(100)
+    exponent[[12, 13]] = [1.0, -1.0]            # twice as long, half as long
+    g.set_param(tm, "painted_duration", exponent)
+    after = g.evaluate(tm)
+    assert g.last_stats.rows("tm") == 2
+    assert np.array_equal(after.start, before.start)
+    assert np.allclose((after.end - after.start)[[12, 13]], [8.0, 2.0])
+    untouched = np.setdiff1d(np.arange(100), [12, 13])
+    assert np.array_equal(after.end[untouched], before.end[untouched])
+    fresh = loads(dumps(g)).evaluate("tm")      # and it saves: a fresh load agrees bitwise
+    assert np.array_equal(after.end, fresh.end) and np.array_equal(after.start, fresh.start)
+
+
+def test_a_duration_array_of_the_wrong_length_is_a_clear_error():
+    g, tm, _v = timing_graph(source="constant", painted_duration=np.zeros(7))
+    with pytest.raises(ngm.NodeComputeError, match="'painted_duration' has 7 values, the mesh"):
+        g.evaluate(tm)
