@@ -125,6 +125,7 @@ class Graph:
         self.lock = threading.RLock()
         self.revision = 0
         self._topo_cache: list[str] | None = None
+        self._into_cache: dict[str, list[Link]] | None = None  # links by destination
         self._upstream_cache: dict[str, list[str]] = {}
         self._upstream_of: list[str] | None = None  # the order _upstream_cache was built on
         self._evaluator = Evaluator(self)
@@ -173,11 +174,17 @@ class Graph:
 
     def links_into(self, node: NodeRef, port: str | None = None) -> list[Link]:
         """Links into ``node`` (optionally into one input port), in connection order."""
-        nid = self.node(node).id
-        return [k for k in self._links if k.dst == nid and (port is None or k.dst_port == port)]
+        links = self.links_into_node(self.node(node).id)
+        return [k for k in links if port is None or k.dst_port == port]
 
     def links_into_node(self, node_id: str) -> list[Link]:
-        return [k for k in self._links if k.dst == node_id]
+        """Links into the node with id ``node_id``, in connection order (a new list)."""
+        if self._into_cache is None:
+            cache: dict[str, list[Link]] = {}
+            for k in self._links:
+                cache.setdefault(k.dst, []).append(k)
+            self._into_cache = cache
+        return list(self._into_cache.get(node_id, ()))
 
     def links_out_of(self, node: NodeRef, port: str | None = None) -> list[Link]:
         """Links out of ``node`` (optionally out of one output port)."""
@@ -209,6 +216,7 @@ class Graph:
     def _edited(self) -> None:
         self.revision += 1
         self._topo_cache = None
+        self._into_cache = None
 
     def _unique_name(self, base: str) -> str:
         base = re.sub(r"[^A-Za-z0-9_.\-]", "_", base) or "node"
@@ -378,6 +386,7 @@ class Graph:
                 for old in self.links_into(d, in_port):
                     self._remove_link(old)
             self._links.append(link)
+            self._into_cache = None
             self.dag.add_edge(s.id, d.id)
             self._edited()
             self._evaluator.link_added(link)
@@ -437,6 +446,7 @@ class Graph:
 
     def _remove_link(self, link: Link) -> None:
         self._links.remove(link)
+        self._into_cache = None
         if not any(k.src == link.src and k.dst == link.dst for k in self._links):
             self.dag.remove_edge(link.src, link.dst)
         self._topo_cache = None

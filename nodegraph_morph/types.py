@@ -226,7 +226,8 @@ class CurveSet:
 
     @property
     def count(self) -> int:
-        return sum(b.count for b in self.blocks)
+        """Number of curves (rows), over all blocks."""
+        return int(self.offsets[-1])
 
     @cached_property
     def offsets(self) -> np.ndarray:
