@@ -69,6 +69,7 @@ COLORS = {
 }
 HIGHLIGHT = (0.72, 1.0, 0.25, 1.0)   # vertices below the hovered curve
 PICK_RADIUS = 9.0
+CLICK_PIXELS = 3     # a press that moves less than this (Manhattan pixels) is a click
 GROUP_SAMPLES = 16   # samples per control-curve segment
 BASE_SAMPLES = 6     # samples per base-curve segment
 AXES = {QtCore.Qt.Key_X: 0, QtCore.Qt.Key_Y: 1, QtCore.Qt.Key_Z: 2}
@@ -130,6 +131,7 @@ class CurveEditTool(ViewportTool):
         ("Click a control curve", "select it: show its children, hide its siblings"),
         ("U  /  Up", "one level up the hierarchy"),
         ("Esc", "back to the top-level groups"),
+        ("F", "frame the selected group"),
         ("Drag a control point", "move it in the screen plane"),
         ("X / Y / Z + drag", "move along that world axis"),
         ("Shift + drag", "move along the dominant axis"),
@@ -219,6 +221,9 @@ class CurveEditTool(ViewportTool):
         self.selected = gid
         self.hovered = None
         self._rebuild()
+        canvas = getattr(self.viewport.window(), "canvas", None) if self.viewport else None
+        if gid is not None and canvas is not None:
+            canvas.select([gid])  # the group's params in the properties panel
 
     def up(self) -> None:
         """Step one level up: select the parent of the selected group."""
@@ -451,8 +456,11 @@ class CurveEditTool(ViewportTool):
 
     def drag_to(self, x: float, y: float, shift: bool = False) -> np.ndarray:
         """Move the dragged point towards pixel (x, y); write the node's params; return
-        the point's new world position (3,)."""
+        the point's new world position (3,). Within ``CLICK_PIXELS`` of the press nothing
+        moves yet (a click on a control point selects its curve)."""
         drag = self._drag
+        if not drag.moved and abs(x - drag.press.x()) + abs(y - drag.press.y()) < CLICK_PIXELS:
+            return drag.start  # a click, not yet a drag
         cam = self.viewport.camera
         origins, directions = cam.rays(np.array([[x, y]]))
         ro, rd = origins[0], directions[0]
@@ -546,7 +554,10 @@ class CurveEditTool(ViewportTool):
 
     def mouse_release(self, event: QtGui.QMouseEvent) -> bool:
         if self._drag is not None:
+            drag = self._drag
             self.end_drag()
+            if not drag.moved and drag.handle.kind == "group":
+                self.select(drag.handle.key)  # a click on a control point selects its curve
             return True
         return False
 
@@ -566,7 +577,25 @@ class CurveEditTool(ViewportTool):
         if key == QtCore.Qt.Key_Escape and self.selected is not None:
             self.select(None)
             return True
+        if key == QtCore.Qt.Key_F and self.selected is not None:
+            self.frame_selected()
+            return True
         return False
+
+    def frame_selected(self) -> None:
+        """Fit the camera to the selected group: its vertices and its visible curves (the
+        clipping range stays that of the whole mesh)."""
+        vp, model = self.viewport, self.model
+        if vp is None or model is None or self.selected is None or vp.vertices is None:
+            return
+        ids = model.group_vertices(self.selected)
+        ids = ids[ids < len(vp.vertices)]
+        points = [vp.vertices[ids]] + [model.display_points(g) for g in self._group_ids]
+        allp = np.concatenate(points)
+        radius = vp.camera.scene_radius
+        vp.camera.frame(allp.min(axis=0), allp.max(axis=0))
+        vp.camera.scene_radius = max(radius, vp.camera.scene_radius)
+        vp.update()
 
     def key_release(self, event: QtGui.QKeyEvent) -> bool:
         if event.key() == QtCore.Qt.Key_Shift:
@@ -592,7 +621,8 @@ class CurveEditTool(ViewportTool):
             vids = self.hovered_vertices()
             what = self._name(self.hovered[1]) if self.hovered[0] == "group" else \
                 f"curve of vertex {int(vids[0])}"
-            text += f"   hover: {what} ({0 if vids is None else len(vids)} vertices)"
+            count = 0 if vids is None else len(vids)
+            text += f"   hover: {what} ({count} {'vertex' if count == 1 else 'vertices'})"
         painter.setPen(QtGui.QColor(0, 0, 0, 160))
         painter.drawText(QtCore.QPointF(13, 23), text)
         painter.setPen(QtGui.QColor(240, 240, 240))

@@ -201,7 +201,7 @@ class HelpOverlay(QtWidgets.QWidget):
     def set_sections(self, sections: list[tuple[str, list[tuple[str, str]]]]) -> None:
         self.sections = sections
         rows = sum(len(s[1]) + 2 for s in sections)
-        self.resize(520, 24 + 19 * rows)
+        self.resize(600, 24 + 19 * rows)
         parent = self.parentWidget()
         self.move(max((parent.width() - self.width()) // 2, 0),
                   max((parent.height() - self.height()) // 2, 0))
