@@ -274,3 +274,29 @@ def test_f1_toggles_the_help_overlay_with_every_tool_shortcut(win, qtbot):
     assert ("E", "Edit curves") in help_.sections[0][1]
     QT.keyClick(vp, QtCore.Qt.Key_F1)
     assert not help_.isVisible()
+
+
+def test_a_click_on_a_control_point_selects_its_curve_without_editing(win, qtbot):
+    tool = _tool(win, qtbot)
+    steps = win.document.undo_stack.count()
+    _click(win, _group_handle_pixel(win, tool, "root", 1))
+    assert tool.selected == "root"
+    _click(win, _group_handle_pixel(win, tool, "right", 2))
+    assert tool.selected == "right" and tool.visible_groups() == ["root", "right"]
+    assert win.document.undo_stack.count() == steps            # nothing was edited
+    assert np.asarray(win.document.graph.node("right").params["edit"]).size == 0
+    assert win.canvas.selected_ids() == ["right"]               # its params are shown
+
+
+def test_f_frames_the_selected_group(win, qtbot):
+    tool = _tool(win, qtbot)
+    _click(win, _curve_pixel(win, tool, "root"))
+    _click(win, _curve_pixel(win, tool, "left"))
+    cam = win.viewport.camera
+    distance = cam.distance
+    QT.keyClick(win.viewport, QtCore.Qt.Key_F)
+    left = win.viewport.vertices[_ids(win, "left_curves")]
+    assert cam.target[0] < -0.3                                  # centred on the left half
+    assert cam.distance < distance
+    px, _ = cam.project(left)
+    assert (px[:, 0] > 0).all() and (px[:, 0] < win.viewport.width()).all()
