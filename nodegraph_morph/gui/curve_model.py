@@ -19,8 +19,10 @@ node params: :func:`group_edit` (a Group's ``edit``, mesh units) and
 Control curves and base curves are shown where the mesh's curves are after
 every enclosing group: a nested group's control curve is drawn moved by the
 edits of its ``direct``-mode ancestors (a ``space``-mode ancestor rotates its
-members; its control curve is then drawn unrotated and the drag of points below
-it is exact only at the ancestor's rest pose).
+members' points; a nested control curve below one is drawn unrotated). A base
+curve's point below ``space``-mode groups is dragged through the inverse of
+their rotations (:func:`space_jacobians`), so it lands under the mouse up to the
+small change of those groups' centroids that the edit itself makes.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import numpy as np
 
 from nodegraph_morph.geometry import splines
 from nodegraph_morph.geometry.chord import chord_frames, unit_up
+from nodegraph_morph.geometry.curveframes import space_map
 from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet
 
 __all__ = [
@@ -45,6 +48,7 @@ __all__ = [
     "plane_drag",
     "polyline_segments",
     "sample_curves",
+    "space_jacobians",
 ]
 
 SHAPE_KINDS = ("catmull-rom", "cardinal", "kochanek-bartels")
@@ -264,6 +268,37 @@ def chord_offsets(delta: np.ndarray, p0: np.ndarray, p1: np.ndarray, up: np.ndar
         safe = np.where(lengths > 0.0, lengths, 1.0)
         local = np.where((lengths > 0.0)[:, None], local / safe[:, None], 0.0)
     return local
+
+
+def space_jacobians(model: CurveModel, block: CurveBlock,
+                    group_params: Mapping[str, Mapping[str, object]]) -> np.ndarray | None:
+    """(n - 2, 3, 3) how a displacement of each interior point of the block's base curves
+    moves the drawn point, through the ``space``-mode groups on the block's group path
+    (``None`` when there are none or none is edited: the identity).
+
+    A space-mode group maps an interior point ``x`` of a member to ``A_j x + const``
+    (``A_j`` = its frames at the point's parameter, from
+    :func:`~nodegraph_morph.geometry.curveframes.space_map`); direct-mode groups
+    translate. ``group_params`` holds each group node's params (``kind``, ``alpha``,
+    ``up``).
+    """
+    n = block.point_count
+    if n <= 2:
+        return None
+    total = np.broadcast_to(np.eye(3), (n - 2, 3, 3)).copy()
+    found = False
+    u = np.arange(1, n - 1) / (n - 1)
+    for gid in block.group_path:                      # innermost group acts first
+        ctrl = model.controls.get(gid)
+        if ctrl is None or ctrl.mode != "space" or not np.any(ctrl.points != ctrl.rest):
+            continue
+        params = group_params[gid]
+        kind = str(params["kind"])
+        shape = {"alpha": params["alpha"]} if kind in SHAPE_KINDS else {}
+        a, _, _ = space_map(ctrl.rest, ctrl.points, u, kind, shape, params["up"])
+        total = np.einsum("jab,jbc->jac", a, total)
+        found = True
+    return total if found else None
 
 
 def base_edit(edit_vertices: np.ndarray, edit_offsets: np.ndarray, vertex: int, k: int,

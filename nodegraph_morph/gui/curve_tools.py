@@ -45,6 +45,7 @@ from nodegraph_morph.gui.curve_model import (
     plane_drag,
     polyline_segments,
     sample_curves,
+    space_jacobians,
 )
 from nodegraph_morph.gui.mesh_item import LinesItem
 from nodegraph_morph.gui.tool_registry import register_tool
@@ -109,6 +110,7 @@ class _Drag:
     press: QtCore.QPointF
     params: dict[str, Any]     # the node's params at the press
     axis: int | None = None    # locked dominant axis (Shift)
+    inverse: np.ndarray | None = None  # (3, 3) drawn -> base displacement (space groups)
     moved: bool = False
     position: np.ndarray | None = None
 
@@ -451,6 +453,14 @@ class CurveEditTool(ViewportTool):
         start = self.handle_point(handle)
         params = dict(doc.graph.node(node_id).params)
         self._drag = _Drag(handle, node_id, start, QtCore.QPointF(press), params)
+        if handle.kind == "base":
+            block = self.model.blocks[handle.key[0]]
+            groups = {g: doc.graph.node(g).params for g in block.group_path
+                      if doc.graph.has_node(g)}
+            if len(groups) == len(block.group_path):
+                jac = space_jacobians(self.model, block, groups)
+                if jac is not None:
+                    self._drag.inverse = np.linalg.inv(jac[handle.index - 1])
         self._update_marker()
         return True
 
@@ -505,6 +515,8 @@ class CurveEditTool(ViewportTool):
             b, row = handle.key
             block = self.model.blocks[b]
             k = block.point_count - 2
+            if drag.inverse is not None:  # undo the rotations of space-mode groups
+                delta = drag.inverse @ delta
             offset = chord_offsets(delta, block.points[row, 0], block.points[row, -1],
                                    np.asarray(params["up"]), params["offset_units"])[0]
             ev, eo = base_edit(params["edit_vertices"], params["edit_offsets"],

@@ -17,6 +17,7 @@ from nodegraph_morph.gui.curve_model import (
     plane_drag,
     polyline_segments,
     sample_curves,
+    space_jacobians,
 )
 from nodegraph_morph.gui.worker import EvalRequest, curve_morph_node, evaluate_for_display
 from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet
@@ -192,3 +193,40 @@ def test_a_chord_offset_edit_moves_the_evaluated_base_curve_point_by_the_displac
     np.testing.assert_allclose(np.delete(after, k, axis=0), np.delete(before, k, axis=0),
                                atol=1e-12)
     assert graph.last_stats.rows("left_curves") == 1      # one curve recomputed
+
+
+def test_below_a_space_mode_group_the_drag_goes_through_the_inverse_rotation(tmp_path):
+    graph = _curvegraph.build(tmp_path)
+    # up across the (vertical) curves: along them the first frame is ill-defined
+    graph.set_params("left", mode="space", points=4, up=(0.0, 0.0, 1.0),
+                     edit=[[0.0, 0.2, 0.3], [0.1, 0.3, 0.2]])
+    curves = graph.evaluate("root", output="curves")
+    model = CurveModel.from_sets([("root", curves)])
+    block = curves.blocks[0]
+    params = {g: graph.node(g).params for g in block.group_path}
+    jac = space_jacobians(model, block, params)
+    assert jac is not None and not np.allclose(jac[0], np.eye(3))   # a real rotation
+    row, k = 11, 2
+    vertex = int(block.vertex_ids[row])
+    before = block.points[row].copy()
+    delta = np.array([0.03, 0.04, -0.02])
+    node = graph.node("left_curves")
+    local = np.linalg.solve(jac[k - 1], delta)
+    offset = chord_offsets(local, before[0], before[-1], node.params["up"],
+                           node.params["offset_units"])[0]
+    ev, eo = base_edit(node.params["edit_vertices"], node.params["edit_offsets"], vertex, 2,
+                       k, offset)
+    graph.set_params("left_curves", edit_vertices=ev, edit_offsets=eo)
+    after = graph.evaluate("root", output="curves").blocks[0].points[row]
+    # exact up to the group's centroid moving by 1/288 of the edit
+    np.testing.assert_allclose(after[k] - before[k], delta, atol=0.02 * np.linalg.norm(delta))
+    assert not np.allclose(local, delta)           # the uncorrected offset would miss
+
+
+def test_direct_mode_groups_need_no_correction(tmp_path):
+    graph = _curvegraph.build(tmp_path)
+    graph.set_params("left", edit=[[0.0, 0.2, 0.3], [0.1, 0.3, 0.2]])
+    curves = graph.evaluate("root", output="curves")
+    model = CurveModel.from_sets([("root", curves)])
+    params = {g: graph.node(g).params for g in curves.blocks[0].group_path}
+    assert space_jacobians(model, curves.blocks[0], params) is None
