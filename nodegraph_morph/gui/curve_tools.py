@@ -621,6 +621,12 @@ class CurveEditTool(ViewportTool):
 
     def paint_overlay(self, painter: QtGui.QPainter) -> None:
         """The path of the selection and the drag constraint, top left."""
+        if self.model is None:
+            self._text(painter, "Curves: the displayed node is not made by a morph.CurveMorph")
+            return
+        if not self.model.controls:
+            self._text(painter, "Curves: no groups yet (group curves with G)")
+            return
         parts = ["top level"] if self.selected is None else \
             [*reversed(self.model.ancestors(self.selected)), self.selected]
         text = "Curves: " + " > ".join(self._name(p) for p in parts)
@@ -635,6 +641,10 @@ class CurveEditTool(ViewportTool):
                 f"curve of vertex {int(vids[0])}"
             count = 0 if vids is None else len(vids)
             text += f"   hover: {what} ({count} {'vertex' if count == 1 else 'vertices'})"
+        self._text(painter, text)
+
+    @staticmethod
+    def _text(painter: QtGui.QPainter, text: str) -> None:
         painter.setPen(QtGui.QColor(0, 0, 0, 160))
         painter.drawText(QtCore.QPointF(13, 23), text)
         painter.setPen(QtGui.QColor(240, 240, 240))

@@ -300,3 +300,14 @@ def test_f_frames_the_selected_group(win, qtbot):
     assert cam.distance < distance
     px, _ = cam.project(left)
     assert (px[:, 0] > 0).all() and (px[:, 0] < win.viewport.width()).all()
+
+
+def test_the_tools_menu_lists_every_registered_tool_with_its_key(win, qtbot):
+    win._fill_tools_menu()
+    texts = [a.text() for a in win.tools_menu.actions()]
+    assert "Edit curves\tE" in texts and any(t.startswith("Navigate only") for t in texts)
+    edit = next(a for a in win.tools_menu.actions() if a.text() == "Edit curves\tE")
+    edit.trigger()
+    assert isinstance(win.viewport.tool, CurveEditTool)
+    QT.keyClick(win.viewport, QtCore.Qt.Key_Escape)   # nothing selected: leave the tool
+    assert win.viewport.tool is None
