@@ -311,3 +311,32 @@ def test_the_tools_menu_lists_every_registered_tool_with_its_key(win, qtbot):
     assert isinstance(win.viewport.tool, CurveEditTool)
     QT.keyClick(win.viewport, QtCore.Qt.Key_Escape)   # nothing selected: leave the tool
     assert win.viewport.tool is None
+
+
+def test_a_drag_with_the_evaluation_thread_is_one_undo_step_and_lands_fully(make_window, qtbot,
+                                                                          tmp_path):
+    path = tmp_path / "grid.json"
+    save(_curvegraph.build(tmp_path, n=60), path)
+    window = make_window(use_gl=True, threaded=True)
+    window.resize(1200, 800)
+    window.show()
+    qtbot.waitExposed(window)
+    assert window.open_graph(path)
+    window.viewport.setFocus()
+    QT.keyClick(window.viewport, QtCore.Qt.Key_E)
+    tool = window.viewport.tool
+    qtbot.waitUntil(lambda: tool.model is not None, timeout=20000)
+    tool.select("root")
+    steps = window.document.undo_stack.count()
+    start = _group_handle_pixel(window, tool, "left", 1)
+    _drag(window, start, start + QtCore.QPoint(0, -80), steps=20)
+    qtbot.waitUntil(lambda: not window.document.has_deferred_edit
+                    and window.worker.idle, timeout=20000)
+    assert window.document.undo_stack.count() == steps + 1
+    edit = np.asarray(window.document.graph.node("left").params["edit"])
+    assert not tool.dragging and np.linalg.norm(edit[0]) > 0.05
+    qtbot.waitUntil(lambda: window.last_result.serial >= window._serial, timeout=20000)
+    # the last evaluation shows the last edit: the drawn control point is where it was left
+    drawn = tool.model.display_points("left")[1]
+    rest = tool.model.controls["left"].rest[1]
+    np.testing.assert_allclose(drawn - rest, edit[0], atol=1e-9)
