@@ -166,6 +166,7 @@ class CurveEditTool(ViewportTool):
         self._handle_points = np.zeros((0, 3))      # group points, then base points
         self._base_handle_rows = np.zeros((0, 2), np.int64)  # (H, 2) block, row
         self._base_handle_index = np.zeros(0, np.int64)      # (H,) point index
+        self._screen: dict[str, tuple] = {}  # name -> (pose, pixels, boxes, the array)
 
     # -- lifecycle -------------------------------------------------------------------------
     def overlay_items(self) -> list[Any]:
@@ -389,25 +390,58 @@ class CurveEditTool(ViewportTool):
             self.viewport.update()
 
     def pick(self, x: float, y: float) -> tuple[Handle | None, tuple[str, Any] | None]:
-        """The control point and the curve under pixel (x, y) (either may be ``None``)."""
-        cam = self.viewport.camera
+        """The control point and the curve under pixel (x, y) (either may be ``None``).
+
+        Screen positions are projected once per camera pose and drawn data (cached), and
+        only the curves whose screen box is within the pick radius are measured, so a
+        hover over thousands of base curves costs well under a millisecond or two.
+        """
         handle = None
         if len(self._handle_points):
-            px, _ = cam.project(self._handle_points)
+            px = self._projected("handles", self._handle_points)
             i = nearest_point(px, x, y, PICK_RADIUS)
             handle = None if i is None else self.handle(i)
         curve = None
         if len(self._group_ids):
-            curve = self._pick_polylines(self._group_samples, x, y)
+            curve = self._pick_polylines("groups", self._group_samples, x, y)
             curve = None if curve is None else ("group", self._group_ids[curve])
         if curve is None and len(self._base_rows):
-            hit = self._pick_polylines(self._base_samples, x, y)
+            hit = self._pick_polylines("bases", self._base_samples, x, y)
             if hit is not None:
                 b, row = self._base_rows[hit]
                 curve = ("base", (int(b), int(row)))
         if handle is not None and curve is None:
             curve = ("group", handle.key) if handle.kind == "group" else ("base", handle.key)
         return handle, curve
+
+    def _projected(self, name: str, points: np.ndarray) -> np.ndarray:
+        """Pixels (N, 2) of world points (N, 3) or (M, S, 3) -> (M, S, 2), cached per camera
+        pose and array."""
+        cam = self.viewport.camera
+        key = (cam.view_projection().tobytes(), cam.width, cam.height)
+        hit = self._screen.get(name)
+        if hit is not None and hit[3] is points and hit[0] == key:  # same array, same pose
+            return hit[1]
+        px, _ = cam.project(points.reshape(-1, 3))
+        px = px.reshape(*points.shape[:-1], 2)
+        boxes = None
+        if points.ndim == 3:
+            boxes = np.concatenate([px.min(axis=1), px.max(axis=1)], axis=1)  # (M, 4)
+        self._screen[name] = (key, px, boxes, points)
+        return px
+
+    def _pick_polylines(self, name: str, samples: np.ndarray, x: float, y: float
+                        ) -> int | None:
+        px = self._projected(name, samples)
+        boxes = self._screen[name][2]
+        r = PICK_RADIUS
+        near = np.flatnonzero((boxes[:, 0] - r <= x) & (boxes[:, 2] + r >= x)
+                              & (boxes[:, 1] - r <= y) & (boxes[:, 3] + r >= y))
+        if near.size == 0:
+            return None
+        sub = px[near]
+        seg = nearest_segment(sub[:, :-1].reshape(-1, 2), sub[:, 1:].reshape(-1, 2), x, y, r)
+        return None if seg is None else int(near[seg // (sub.shape[1] - 1)])
 
     def handle(self, i: int) -> Handle:
         """The i-th drawn control point (group points first, then base points)."""
@@ -416,14 +450,6 @@ class CurveEditTool(ViewportTool):
         j = i - len(self._handles)
         b, row = self._base_handle_rows[j]
         return Handle("base", (int(b), int(row)), int(self._base_handle_index[j]))
-
-    def _pick_polylines(self, samples: np.ndarray, x: float, y: float) -> int | None:
-        m, s = samples.shape[:2]
-        px, _ = self.viewport.camera.project(samples.reshape(-1, 3))
-        px = px.reshape(m, s, 2)
-        seg = nearest_segment(px[:, :-1].reshape(-1, 2), px[:, 1:].reshape(-1, 2), x, y,
-                              PICK_RADIUS)
-        return None if seg is None else seg // (s - 1)
 
     def handle_point(self, handle: Handle) -> np.ndarray | None:
         """World position (3,) of a control point as drawn."""
