@@ -171,6 +171,7 @@ def test_thousands_of_random_canvas_actions_keep_canvas_and_engine_in_agreement(
     refusals = []
     window.document.refused.connect(refusals.append)
     doc = window.document
+    recorded = {}  # undo-stack index -> the graph seen there (the latest visit)
     for i in range(ACTIONS):
         depth = doc.undo_stack.index()
         name = soak.step()
@@ -184,6 +185,13 @@ def test_thousands_of_random_canvas_actions_keep_canvas_and_engine_in_agreement(
             assert state(doc.graph) == after, f"action {i} ({name}) does not redo exactly"
         if i % 50 == 0:
             QtCore.QCoreApplication.processEvents()  # deliver evaluation results (error marks)
+        index, count = doc.undo_stack.index(), doc.undo_stack.count()
+        for k in [k for k in recorded if k > count or depth < k < index]:
+            del recorded[k]         # steps dropped by a new branch, or passed without a look
+        if doc.has_deferred_edit:   # it may still merge into the step on top
+            recorded.pop(index, None)
+        else:
+            recorded[index] = state(doc.graph)
     assert all(count > 50 for count in soak.counts.values()), soak.counts
     assert refusals, "some random edits must have been refused"
     assert not [r for r in refusals if r.startswith(("undo/redo failed", "internal"))], \
@@ -191,12 +199,15 @@ def test_thousands_of_random_canvas_actions_keep_canvas_and_engine_in_agreement(
 
     # the whole history undoes to the empty graph and redoes to where it was
     doc.flush()
-    final = state(doc.graph)
+    final, top = state(doc.graph), doc.undo_stack.index()  # the soak may end on an undo
     while doc.undo_stack.canUndo():
         doc.undo()
     assert len(doc.graph) == 0 and window.canvas.differences(doc.graph) == []
-    while doc.undo_stack.canRedo():
+    while doc.undo_stack.index() < top:
         doc.redo()
+        index = doc.undo_stack.index()
+        assert index not in recorded or state(doc.graph) == recorded[index], \
+            f"redo to step {index} ({doc.undo_stack.text(index - 1)}) differs from the graph there"
     assert state(doc.graph) == final
     assert window.canvas.differences(doc.graph) == []
     qtbot.waitUntil(lambda: window.worker.idle, timeout=10000)
@@ -253,10 +264,10 @@ def test_param_edits_made_while_an_evaluation_holds_the_graph_are_applied_in_ord
             assert window.canvas.differences(doc.graph) == []
         assert deferred > 20, deferred
         doc.flush()
-        final = state(doc.graph)
+        final, top = state(doc.graph), doc.undo_stack.index()
         while doc.undo_stack.canUndo():
             doc.undo()
         assert len(doc.graph) == 0, seed
-        while doc.undo_stack.canRedo():
+        while doc.undo_stack.index() < top:
             doc.redo()
         assert state(doc.graph) == final, seed
