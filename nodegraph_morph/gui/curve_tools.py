@@ -50,6 +50,7 @@ from nodegraph_morph.gui.curve_model import (
 from nodegraph_morph.gui.mesh_item import LinesItem
 from nodegraph_morph.gui.tool_registry import register_tool
 from nodegraph_morph.gui.tools import ViewportTool
+from nodegraph_morph.types import CurveBlock
 
 if TYPE_CHECKING:
     from nodegraph_morph.gui.worker import EvalResult
@@ -279,28 +280,59 @@ class CurveEditTool(ViewportTool):
                                   polyline_segments(len(ids), samples))
 
     def _rebuild_bases(self) -> None:
+        """Sample the shown base curves into one line item. When the same blocks are shown
+        again (a new evaluation during a drag) only the curves whose control points changed
+        are sampled again and only the positions are uploaded."""
         model = self.model
         blocks = [] if model is None else model.shown_blocks(self.selected)
         if not blocks:
             self._base_rows = np.zeros((0, 2), np.int64)
             self._base_samples = np.zeros((0, 2, 3))
+            self._base_points: list[np.ndarray] = []
             self.base_lines.clear()
             return
-        rows, samples, segments, start = [], [], [], 0
         width = max(BASE_SAMPLES * (model.blocks[b].point_count - 1) + 1 for b in blocks)
+        layout = (self.selected, width, tuple(model.blocks[b].signature for b in blocks))
+        if layout == getattr(self, "_base_layout", None) and self.base_lines.points is not None:
+            self._update_bases(blocks, width)
+            return
+        rows, samples, segments, start = [], [], [], 0
         for b in blocks:  # one batched evaluation per block
             block = model.blocks[b]
-            s = sample_curves(block.points, block.kind, block.shape, BASE_SAMPLES)
-            if s.shape[1] != width:
-                s = s[:, np.round(np.linspace(0, s.shape[1] - 1, width)).astype(int)]
-            samples.append(s)
+            samples.append(self._sample_block(block, slice(None), width))
             rows.append(np.column_stack([np.full(block.count, b), np.arange(block.count)]))
             segments.append(polyline_segments(block.count, width, start))
             start += block.count * width
+        self._base_layout = layout
+        self._base_points = [model.blocks[b].points.copy() for b in blocks]
         self._base_rows = np.concatenate(rows)
         self._base_samples = np.concatenate(samples)
         self.base_lines.set_data(self._base_samples.reshape(-1, 3), COLORS["base"],
                                  np.concatenate(segments))
+
+    @staticmethod
+    def _sample_block(block: CurveBlock, rows: Any, width: int) -> np.ndarray:
+        s = sample_curves(block.points[rows], block.kind, block.shape, BASE_SAMPLES)
+        if s.shape[1] != width:
+            s = s[:, np.round(np.linspace(0, s.shape[1] - 1, width)).astype(int)]
+        return s
+
+    def _update_bases(self, blocks: list[int], width: int) -> None:
+        offset, touched = 0, False
+        for i, b in enumerate(blocks):
+            block = self.model.blocks[b]
+            old = self._base_points[i]
+            changed = np.flatnonzero(np.any(old != block.points, axis=(1, 2)))
+            if changed.size:
+                self._base_samples[offset + changed] = self._sample_block(block, changed, width)
+                old[changed] = block.points[changed]
+                touched = True
+            offset += block.count
+        if touched:
+            self._screen.pop("bases", None)  # the pick cache holds the old positions
+            self.base_lines.points = np.ascontiguousarray(
+                self._base_samples.reshape(-1, 3), dtype=np.float32)
+            self.base_lines.mark_dirty("positions")
 
     def _rebuild_handles(self) -> None:
         model = self.model

@@ -214,7 +214,10 @@ def test_dragging_a_base_curve_point_edits_that_curve_only(win, qtbot):
     handle, _ = tool.pick(start.x(), start.y())
     assert handle is not None and handle.kind == "base"
     vertex = int(tool.model.blocks[handle.key[0]].vertex_ids[handle.key[1]])
+    drawn = tool._base_samples.copy()
     _drag(win, start, start + QtCore.QPoint(30, -30))
+    redrawn = np.flatnonzero(np.any(tool._base_samples != drawn, axis=(1, 2)))
+    assert redrawn.tolist() == [int(np.flatnonzero((tool._base_rows == handle.key).all(1))[0])]
     node = win.document.graph.node("left_curves")
     assert node.params["edit_vertices"].tolist() == [vertex]
     assert node.params["edit_offsets"].shape == (1, 2, 3)
