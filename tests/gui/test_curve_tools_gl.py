@@ -343,3 +343,20 @@ def test_a_drag_with_the_evaluation_thread_is_one_undo_step_and_lands_fully(make
     drawn = tool.model.display_points("left")[1]
     rest = tool.model.controls["left"].rest[1]
     np.testing.assert_allclose(drawn - rest, edit[0], atol=1e-9)
+
+
+def test_during_a_drag_the_node_canvas_syncs_once_the_edits_settle(win, qtbot):
+    tool = _tool(win, qtbot)
+    _click(win, _curve_pixel(win, tool, "root"))
+    syncs = win.canvas._sync_count
+    start = _group_handle_pixel(win, tool, "left", 1)
+    vp = win.viewport
+    _move(win, start)
+    QT.mousePress(vp, LEFT, QtCore.Qt.NoModifier, start)
+    for i in range(1, 9):
+        _move(win, start + QtCore.QPoint(0, -6 * i))
+    assert tool.updates >= 4
+    assert win.canvas._sync_count == syncs          # the mesh followed, the canvas waited
+    QT.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, start + QtCore.QPoint(0, -48))
+    qtbot.waitUntil(lambda: win.canvas._sync_count > syncs, timeout=3000)
+    assert win.canvas._synced_revision == win.document.graph.revision
