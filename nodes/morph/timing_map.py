@@ -29,7 +29,8 @@ The easing maps normalised time to the curve parameter (see
 :mod:`nodegraph_morph.geometry.easing`).
 
 Incremental: the output reports exactly the vertices whose start or end
-changed; repainting ``painted_duration`` recomputes only the repainted ends. Repainting part of a ``painted`` source recomputes only the repainted
+changed; repainting ``painted_duration`` recomputes only the repainted ends.
+Repainting part of a ``painted`` source recomputes only the repainted
 vertices and the rings the smoothing spreads them over (cached smoothing
 iterates, bitwise equal to a full recompute).
 """

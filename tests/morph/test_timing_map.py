@@ -103,7 +103,7 @@ def test_repainting_part_reports_only_the_repainted_vertices_even_with_smoothing
 
 
 def test_painting_the_duration_moves_ends_only_and_only_where_painted():
-    g, tm, v = timing_graph(source="gradient", axis=(1, 0, 0), spread=10.0, duration=4.0)
+    g, tm, _v = timing_graph(source="gradient", axis=(1, 0, 0), spread=10.0, duration=4.0)
     before = g.evaluate(tm)
     exponent = np.zeros(100)
     exponent[[12, 13]] = [1.0, -1.0]            # twice as long, half as long
