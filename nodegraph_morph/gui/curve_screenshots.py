@@ -16,36 +16,16 @@ side (the jaw curves arc about the hinge axis). Writes (default
 from __future__ import annotations
 
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 from nodegraph_morph.gui.app import create_application
+from nodegraph_morph.gui.shooting import REPO, editor_window, grab, pump, settle
 
 __all__ = ["take"]
 
-REPO = Path(__file__).resolve().parents[2]
 GRAPH = REPO / "graphs" / "ict_jaw_morph.json"
-
-
-def _pump(app, seconds: float = 0.3) -> None:
-    end = time.perf_counter() + seconds
-    while time.perf_counter() < end:
-        app.processEvents()
-
-
-def _settle(app, window, seconds: float = 60.0) -> None:
-    deadline = time.perf_counter() + seconds
-    vp = window.viewport
-    while time.perf_counter() < deadline:
-        app.processEvents()
-        serial = window._serial
-        if window.worker.idle and window.last_result is not None \
-                and window.last_result.serial >= serial and vp.painted_serial >= serial:
-            break
-    _pump(app)
 
 
 def _pixel(vp, point):
@@ -74,107 +54,84 @@ def _side_view(vp, tool) -> None:
 def take(output: Path) -> list[Path]:
     """Take the sequences; return the files written."""
     app = create_application()
-    from PySide6 import QtCore, QtGui, QtWidgets
+    from PySide6 import QtCore
     from PySide6.QtTest import QTest
-
-    from nodegraph_morph.gui.files import make_settings
-    from nodegraph_morph.gui.main_window import MainWindow
 
     left, none = QtCore.Qt.LeftButton, QtCore.Qt.NoModifier
     output.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        window = MainWindow(settings=make_settings(Path(tmp) / "settings.ini"),
-                            autosave_interval=0)
-        window.resize(1500, 900)
-        window.show()
+    with editor_window() as window:
         vp = window.viewport
 
         def shot(name: str) -> None:
-            _settle(app, window)
+            settle(app, window)
             path = output / name
-            image = window.grab()
-            # the window grab does not hold what the GL view draws (curves, overlays, the
-            # tool's text): paint the view's own frame over it, then its child widgets
-            painter = QtGui.QPainter(image)
-            origin = vp.mapTo(window, QtCore.QPoint(0, 0))
-            painter.drawImage(origin, vp.grabFramebuffer())
-            for child in (vp.legend, vp.message, window.tools.menu, window.tools.help):
-                if child.isVisible():
-                    child.render(painter, origin + child.pos(), QtGui.QRegion(),
-                                 QtWidgets.QWidget.RenderFlag.DrawChildren)  # no background
-            painter.end()
-            image.save(str(path))
+            grab(window).save(str(path))
             written.append(path)
             print(f"wrote {path}", flush=True)
 
         def move(pos) -> None:
             QTest.mouseMove(vp, pos)
-            _pump(app, 0.05)
+            pump(app, 0.05)
 
         def click(pos) -> None:
             move(pos)
             QTest.mouseClick(vp, left, none, pos)
-            _settle(app, window)
+            settle(app, window)
 
-        try:
-            window.open_graph(GRAPH)
-            window.splitter.setSizes([1000, 500])
-            window.timeline.set_frame(24.0, emit=True)
-            _settle(app, window)
-            vp.setFocus()
-            QTest.keyClick(vp, QtCore.Qt.Key_E)            # the curve edit tool
-            _settle(app, window)
-            tool = vp.tool
-            _side_view(vp, tool)
-            window.canvas.select(["head"])
-            move(QtCore.QPoint(20, vp.height() - 20))
-            shot("tools_display_chain_1_top.png")          # only the top-level group
-            click(_curve_pixel(tool, "head"))
-            move(_curve_pixel(tool, "jaw", 0.5))            # hover: the jaw's vertices
-            shot("tools_display_chain_2_head.png")
-            click(_curve_pixel(tool, "jaw", 0.5))
-            QTest.keyClick(vp, QtCore.Qt.Key_F)            # frame the selected group
-            _settle(app, window)
-            move(_curve_pixel(tool, "lower_lip", 0.5))
-            shot("tools_display_chain_3_jaw.png")
-            click(_curve_pixel(tool, "chin", 0.5))
-            move(QtCore.QPoint(20, vp.height() - 20))
-            shot("tools_display_chain_4_chin.png")         # the chin's base curves
+        window.open_graph(GRAPH)
+        window.splitter.setSizes([1000, 500])
+        window.timeline.set_frame(24.0, emit=True)
+        settle(app, window)
+        vp.setFocus()
+        QTest.keyClick(vp, QtCore.Qt.Key_E)            # the curve edit tool
+        settle(app, window)
+        tool = vp.tool
+        _side_view(vp, tool)
+        window.canvas.select(["head"])
+        move(QtCore.QPoint(20, vp.height() - 20))
+        shot("tools_display_chain_1_top.png")          # only the top-level group
+        click(_curve_pixel(tool, "head"))
+        move(_curve_pixel(tool, "jaw", 0.5))            # hover: the jaw's vertices
+        shot("tools_display_chain_2_head.png")
+        click(_curve_pixel(tool, "jaw", 0.5))
+        QTest.keyClick(vp, QtCore.Qt.Key_F)            # frame the selected group
+        settle(app, window)
+        move(_curve_pixel(tool, "lower_lip", 0.5))
+        shot("tools_display_chain_3_jaw.png")
+        click(_curve_pixel(tool, "chin", 0.5))
+        move(QtCore.QPoint(20, vp.height() - 20))
+        shot("tools_display_chain_4_chin.png")         # the chin's base curves
 
-            # drag the chin's second control point down and forwards along Z-free screen plane
-            start = _pixel(vp, tool.model.display_points("chin")[2])
-            move(start)
-            QTest.mousePress(vp, left, none, start)
-            shot("tools_drag_1_press.png")
-            for i in range(1, 13):
-                move(start + QtCore.QPoint(int(-7 * i), int(5 * i)))
-                _settle(app, window)
-            shot("tools_drag_2_dragged.png")
-            QTest.mouseRelease(vp, left, none, start + QtCore.QPoint(-84, 60))
-            _settle(app, window)
-            window.document.undo()
-            _settle(app, window)
-            shot("tools_drag_3_undo.png")
+        # drag the chin's second control point down and forwards along Z-free screen plane
+        start = _pixel(vp, tool.model.display_points("chin")[2])
+        move(start)
+        QTest.mousePress(vp, left, none, start)
+        shot("tools_drag_1_press.png")
+        for i in range(1, 13):
+            move(start + QtCore.QPoint(int(-7 * i), int(5 * i)))
+            settle(app, window)
+        shot("tools_drag_2_dragged.png")
+        QTest.mouseRelease(vp, left, none, start + QtCore.QPoint(-84, 60))
+        settle(app, window)
+        window.document.undo()
+        settle(app, window)
+        shot("tools_drag_3_undo.png")
 
-            centre = QtCore.QPoint(vp.width() // 2, vp.height() // 2)
-            move(centre)
-            QTest.keyClick(vp, QtCore.Qt.Key_Q)            # a tap keeps the menu open
-            menu = window.tools.menu
-            i = next(k for k, e in enumerate(menu.entries) if e.label == "Group curves" or
-                     e.label.startswith("Group"))
-            QTest.mouseMove(menu, menu.entry_position(i).toPoint())
-            _pump(app, 0.1)
-            shot("tools_marking_menu.png")
-            QTest.keyClick(vp, QtCore.Qt.Key_Escape)
-            _pump(app, 0.1)
-            menu.close_menu()
-            QTest.keyClick(vp, QtCore.Qt.Key_F1)
-            shot("tools_help.png")
-        finally:
-            window.document.mark_saved()
-            window.close()
-            window.shutdown()
+        centre = QtCore.QPoint(vp.width() // 2, vp.height() // 2)
+        move(centre)
+        QTest.keyClick(vp, QtCore.Qt.Key_Q)            # a tap keeps the menu open
+        menu = window.tools.menu
+        i = next(k for k, e in enumerate(menu.entries) if e.label == "Group curves" or
+                 e.label.startswith("Group"))
+        QTest.mouseMove(menu, menu.entry_position(i).toPoint())
+        pump(app, 0.1)
+        shot("tools_marking_menu.png")
+        QTest.keyClick(vp, QtCore.Qt.Key_Escape)
+        pump(app, 0.1)
+        menu.close_menu()
+        QTest.keyClick(vp, QtCore.Qt.Key_F1)
+        shot("tools_help.png")
     return written
 
 

@@ -5,38 +5,22 @@ Run under a display (Xvfb is fine)::
     xvfb-run -a -s "-screen 0 1600x1200x24" env QT_QPA_PLATFORM=xcb \\
         python -m nodegraph_morph.gui.screenshots [OUTPUT_DIR]
 
-Writes PNG files (default ``docs/screenshots``) of the whole window, grabbed with
-``QWidget.grab`` after the evaluation of each shot is drawn.
+Writes PNG files (default ``docs/screenshots``) of the whole window
+(:func:`~nodegraph_morph.gui.shooting.grab`) after the evaluation of each shot
+is drawn.
 """
 
 from __future__ import annotations
 
 import sys
-import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 from nodegraph_morph.gui.app import create_application
+from nodegraph_morph.gui.shooting import REPO, editor_window, grab, settle
 
 __all__ = ["SHOTS", "take"]
 
-REPO = Path(__file__).resolve().parents[2]
-
-
-def _settle(app, window, seconds: float = 60.0) -> None:
-    deadline = time.perf_counter() + seconds
-    serial = window._serial
-    while time.perf_counter() < deadline:
-        app.processEvents()
-        vp = window.viewport
-        if window.last_result is not None and window.last_result.serial >= serial and (
-            vp is None or vp.painted_serial >= window.last_result.serial
-        ):
-            break
-    end = time.perf_counter() + 0.3
-    while time.perf_counter() < end:
-        app.processEvents()
 
 
 def _linear(window) -> None:
@@ -98,32 +82,20 @@ SHOTS: dict[str, Callable] = {
 def take(output: Path, names: list[str] | None = None) -> list[Path]:
     """Take the screenshots (all, or those named); return the files written."""
     app = create_application()
-    from nodegraph_morph.gui.files import make_settings
-    from nodegraph_morph.gui.main_window import MainWindow
-
     output.mkdir(parents=True, exist_ok=True)
     written = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for name, setup in SHOTS.items():
-            if names and name not in names:
-                continue
-            window = MainWindow(settings=make_settings(Path(tmp) / "settings.ini"),
-                                autosave_interval=0)
-            window.resize(1500, 900)
-            window.show()
-            try:
-                setup(window)
-                _settle(app, window)
-                window.canvas.fit()
-                _settle(app, window, 1.0)
-                path = output / name
-                window.grab().save(str(path))
-                written.append(path)
-                print(f"wrote {path}", flush=True)
-            finally:
-                window.document.mark_saved()
-                window.close()
-                window.shutdown()
+    for name, setup in SHOTS.items():
+        if names and name not in names:
+            continue
+        with editor_window() as window:
+            setup(window)
+            settle(app, window)
+            window.canvas.fit()
+            settle(app, window, 1.0)
+            path = output / name
+            grab(window).save(str(path))
+            written.append(path)
+            print(f"wrote {path}", flush=True)
     return written
 
 

@@ -15,39 +15,18 @@ from __future__ import annotations
 
 import itertools
 import sys
-import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PySide6 import QtCore, QtGui, QtTest
+from PySide6 import QtCore, QtTest
 
 from nodegraph_morph.gui.app import create_application
+from nodegraph_morph.gui.shooting import REPO, editor_window, grab, pump, settle
 
 __all__ = ["SEQUENCES", "take"]
 
-REPO = Path(__file__).resolve().parents[2]
 LEFT = QtCore.Qt.LeftButton
-
-
-def _pump(app, seconds: float) -> None:
-    end = time.perf_counter() + seconds
-    while time.perf_counter() < end:
-        app.processEvents()
-
-
-def _settle(app, window, seconds: float = 60.0) -> None:
-    deadline = time.perf_counter() + seconds
-    serial = window._serial
-    while time.perf_counter() < deadline:
-        app.processEvents()
-        vp = window.viewport
-        if window.last_result is not None and window.last_result.serial >= serial and \
-                vp.painted_serial >= window.last_result.serial and \
-                not window.document.has_deferred_edit:
-            break
-    _pump(app, 0.3)
 
 
 def _pt(x: float, y: float) -> QtCore.QPoint:
@@ -61,21 +40,12 @@ class _Shots:
         self.written: list[Path] = []
 
     def __call__(self, label: str) -> None:
-        _settle(self.app, self.window)
+        settle(self.app, self.window)
         self.window.viewport.update()
-        _pump(self.app, 0.2)
+        pump(self.app, 0.2)
         self.count += 1
         path = self.output / f"{self.prefix}_{self.count}_{label}.png"
-        image = self.window.grab()
-        # the window grab misses what tools paint over the GL view: draw the view's frame
-        vp = self.window.viewport
-        painter = QtGui.QPainter(image)
-        origin = vp.mapTo(self.window, QtCore.QPoint(0, 0))
-        painter.drawImage(origin, vp.grabFramebuffer())
-        for child in (vp.legend, vp.message):   # the overlays on top, as on screen
-            if child.isVisible():
-                child.render(painter, origin + child.pos())
-        painter.end()
+        image = grab(self.window)
         image.save(str(path))
         self.written.append(path)
         print(f"wrote {path}", flush=True)
@@ -85,7 +55,7 @@ def _open_jaw(window, app, frame: float = 1.0) -> None:
     window.splitter.setSizes([900, 600])
     window.open_graph(REPO / "graphs" / "ict_jaw_morph.json")
     window.timeline.set_frame(frame, emit=True)
-    _settle(app, window)
+    settle(app, window)
     vp = window.viewport
     vp.camera.yaw, vp.camera.pitch = 20.0, 5.0
     vp.frame_all()
@@ -162,7 +132,7 @@ def _paint(app, window, shot: _Shots) -> None:
     for a, b in itertools.pairwise(path):
         for t in np.linspace(0.2, 1.0, 5):
             QtTest.QTest.mouseMove(vp, _pt(*(np.add(a, t * np.subtract(b, a)))))
-            _pump(app, 0.03)
+            pump(app, 0.03)
     shot("stroke")
     QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, _pt(*path[-1]))
     QtTest.QTest.mouseMove(vp, _pt(w * 0.12, h * 0.85))
@@ -176,14 +146,14 @@ def _sketch(app, window, shot: _Shots) -> None:
 
     window.splitter.setSizes([900, 600])
     window.open_graph(REPO / "graphs" / "sketch_cat_leg.json")
-    _settle(app, window)
+    settle(app, window)
     doc = window.document
     leg = doc.graph.node("bend_leg")
     view, reference = leg.params["view"], np.asarray(leg.params["reference"])
     doc.remove_nodes([leg.id])   # start from the plain cat
     doc.set_display(doc.graph.node("cat").id)
     doc.undo_stack.clear()
-    _settle(app, window)
+    settle(app, window)
     vp = window.viewport
     vp.camera.set_view(view)
     window.tools.activate("sketch")
@@ -193,7 +163,7 @@ def _sketch(app, window, shot: _Shots) -> None:
     clicks = view_to_viewport(reference, view, size)   # the last one is past the paw
     for x, y in clicks[:3]:
         QtTest.QTest.mouseClick(vp, LEFT, QtCore.Qt.NoModifier, _pt(x, y))
-        _settle(app, window)
+        settle(app, window)
     QtTest.QTest.mouseMove(vp, _pt(*clicks[3]))
     shot("drawing_roi")
     for x, y in clicks[3:]:
@@ -205,10 +175,10 @@ def _sketch(app, window, shot: _Shots) -> None:
         QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, _pt(*start))
         for t in np.linspace(0.1, 1.0, 10):
             QtTest.QTest.mouseMove(vp, _pt(start[0] + dx * t, start[1] + dy * t))
-            _pump(app, 0.03)
+            pump(app, 0.03)
         QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier,
                                   _pt(start[0] + dx, start[1] + dy))
-        _settle(app, window)
+        settle(app, window)
     if tool.created:
         window.canvas.select(tool.created)
     shot("bent")
@@ -226,30 +196,18 @@ SEQUENCES: dict[str, Callable] = {
 def take(output: Path, names: list[str] | None = None) -> list[Path]:
     """Run the sequences (all, or the prefixes named); return the files written."""
     app = create_application()
-    from nodegraph_morph.gui.files import make_settings
-    from nodegraph_morph.gui.main_window import MainWindow
-
     output.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for prefix, run in SEQUENCES.items():
-            if names and prefix not in names:
-                continue
-            for old in output.glob(f"{prefix}_*.png"):
-                old.unlink()
-            window = MainWindow(settings=make_settings(Path(tmp) / "settings.ini"),
-                                autosave_interval=0)
-            window.resize(1500, 900)
-            window.show()
-            _pump(app, 0.3)
-            try:
-                shots = _Shots(app, window, output, prefix)
-                run(app, window, shots)
-                written += shots.written
-            finally:
-                window.document.mark_saved()
-                window.close()
-                window.shutdown()
+    for prefix, run in SEQUENCES.items():
+        if names and prefix not in names:
+            continue
+        for old in output.glob(f"{prefix}_*.png"):
+            old.unlink()
+        with editor_window() as window:
+            pump(app, 0.3)
+            shots = _Shots(app, window, output, prefix)
+            run(app, window, shots)
+            written += shots.written
     return written
 
 
