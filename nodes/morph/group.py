@@ -49,6 +49,8 @@ from nodes.morph._common import CURVE_KINDS, as_slice, changed
 STRUCTURE_PARAMS = ("mode", "points", "kind", "alpha", "up")
 CHUNK = 1024
 """Curves per cached partial sum of the centroid."""
+UP_MIN_SINE = 0.1
+"""Space mode warns when sin(angle between up and the control curve) is below this."""
 
 
 @register
@@ -100,6 +102,8 @@ class Group(NodeType):
         if all_rows:
             member_rows = [np.arange(m.count, dtype=np.int64) for m in members]
         self.edit = edit
+        if mode == "space":  # every compute: a warning lasts as long as its cause
+            self._check_up(ctx, p["up"])
         self._apply(members, member_rows, mode, p, all_rows)
         out = self._output(members, ctx.node_id, mode, p["kind"])
         if all_rows:
@@ -231,6 +235,18 @@ class Group(NodeType):
         rest_changed = self.rest is None or not np.array_equal(rest, self.rest)
         self.rest = rest
         return rest_changed
+
+    def _check_up(self, ctx: ComputeContext, up: Any) -> None:
+        """Warn when ``up`` is nearly along the control curve's first chord: the frames
+        start from ``up`` made perpendicular to the curve, which is ill-defined there."""
+        chord = self.rest[1] - self.rest[0]
+        up = np.asarray(up, dtype=np.float64)
+        lengths = float(np.linalg.norm(chord)) * float(np.linalg.norm(up))
+        if lengths > 0.0 and np.linalg.norm(np.cross(chord, up)) < UP_MIN_SINE * lengths:
+            ctx.warn(f"param 'up' {tuple(float(x) for x in up)} is within "
+                     f"{np.degrees(np.arcsin(UP_MIN_SINE)):.0f} degrees of the control "
+                     "curve's direction: its frames (and the members in space mode) flip "
+                     "with small edits; choose an up across the curve")
 
     # -- applying the edit ---------------------------------------------------------
     def _apply(self, members: list[CurveSet], rows: list[np.ndarray], mode: str, p: Any,

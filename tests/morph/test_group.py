@@ -189,3 +189,16 @@ def test_direct_mode_translates_members_without_rotating_them():
     after = g.evaluate(grp)
     moved = after.blocks[0].points[:, 1:3] - before.blocks[0].points[:, 1:3]
     assert np.allclose(moved, [0.0, 0.0, 0.4])
+
+
+def test_space_mode_warns_when_up_runs_along_the_control_curve():
+    g, grp = _column_bundle("space")
+    g.evaluate(grp)
+    assert g.evaluator.warnings.get(grp.id, []) == []  # up = y, the curves run along x
+    g.set_param(grp, "up", (1.0, 0.02, 0.0))
+    g.evaluate(grp)
+    (warning,) = g.evaluator.warnings[grp.id]
+    assert "param 'up'" in warning and "choose an up across the curve" in warning
+    g.set_param(grp, "edit", [[0.0, 0.0, 0.1], [0.0, 0.0, 0.1]])
+    g.evaluate(grp)
+    assert len(g.evaluator.warnings[grp.id]) == 1  # still there after an unrelated edit
