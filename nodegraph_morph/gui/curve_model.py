@@ -18,11 +18,14 @@ node params: :func:`group_edit` (a Group's ``edit``, mesh units) and
 
 Control curves and base curves are shown where the mesh's curves are after
 every enclosing group: a nested group's control curve is drawn moved by the
-edits of its ``direct``-mode ancestors (a ``space``-mode ancestor rotates its
-members' points; a nested control curve below one is drawn unrotated). A base
-curve's point below ``space``-mode groups is dragged through the inverse of
-their rotations (:func:`space_jacobians`), so it lands under the mouse up to the
-small change of those groups' centroids that the edit itself makes.
+edits of its ``direct``-mode ancestors and mapped through the frames of its
+``space``-mode ancestors (as they map its members; the control curve is their
+centroid, and the map is affine per point index, so this is where the members'
+centroid is drawn). A point below ``space``-mode groups is dragged through the
+inverse of their derivative, so it lands under the mouse: for a base curve's
+point their rotations (:func:`space_jacobians`; the edit moves their centroids
+by a negligible share), for a nested control curve's point the whole chain of
+maps, whose centroids and frames move with the edit (:func:`control_jacobians`).
 """
 
 from __future__ import annotations
@@ -42,9 +45,11 @@ __all__ = [
     "axis_drag",
     "base_edit",
     "chord_offsets",
+    "control_jacobians",
     "group_edit",
     "nearest_point",
     "nearest_segment",
+    "path_jacobians",
     "plane_drag",
     "polyline_segments",
     "sample_curves",
@@ -65,6 +70,8 @@ class CurveModel:
         top: the top-level group ids, sorted.
         blocks: every curve block, in curve-set order.
         block_source: (len(blocks),) id of the node whose output held each block.
+        group_params: group node id -> its params (``kind``, ``alpha``, ``up``), needed
+            to draw what ``space``-mode groups do; set by the tool.
     """
 
     controls: dict[str, ControlCurve] = field(default_factory=dict)
@@ -73,6 +80,7 @@ class CurveModel:
     top: list[str] = field(default_factory=list)
     blocks: list[CurveBlock] = field(default_factory=list)
     block_source: list[str] = field(default_factory=list)
+    group_params: dict[str, Mapping[str, object]] = field(default_factory=dict)
     _vertices: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     _display: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
@@ -145,9 +153,9 @@ class CurveModel:
 
     # -- where control curves are drawn ---------------------------------------------
     def display_points(self, gid: str) -> np.ndarray:
-        """(n, 3) control points of group ``gid`` where its curves are: its points plus
-        the edits (``points - rest``) of its direct-mode ancestors of the same point
-        count."""
+        """(n, 3) control points of group ``gid`` where its curves are: its points moved
+        by its ancestors, innermost first (the edit of a ``direct`` one of the same point
+        count; the map of an edited ``space`` one whose params are known)."""
         hit = self._display.get(gid)
         if hit is None:
             ctrl = self.controls[gid]
@@ -156,8 +164,28 @@ class CurveModel:
                 pc = self.controls[parent]
                 if pc.mode == "direct" and pc.points.shape == hit.shape:
                     hit += pc.points - pc.rest
+                elif pc.mode == "space" and hit.shape[0] > 2:
+                    mapped = _space_maps(pc, self.group_params.get(parent), hit.shape[0])
+                    if mapped is not None:
+                        a, c_rest, c_edit = mapped
+                        inner = hit[1:-1]
+                        hit[1:-1] = inner + (c_edit - c_rest) + np.einsum(
+                            "jab,jb->ja", a - np.eye(3), inner - c_rest)
             self._display[gid] = hit
         return hit
+
+
+def _space_maps(ctrl: ControlCurve, params: Mapping[str, object] | None, n: int
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The ``space``-mode map of an edited group at the interior points of n-point members:
+    ``(A, C, C')`` as :func:`~nodegraph_morph.geometry.curveframes.space_map` gives them
+    (``None`` when the group is not edited or its params are unknown)."""
+    if params is None or not np.any(ctrl.points != ctrl.rest):
+        return None
+    kind = str(params["kind"])
+    shape = {"alpha": params["alpha"]} if kind in SHAPE_KINDS else {}
+    u = np.arange(1, n - 1) / (n - 1)
+    return space_map(ctrl.rest, ctrl.points, u, kind, shape, params["up"])
 
 
 # -- sampling ---------------------------------------------------------------------------
@@ -270,35 +298,113 @@ def chord_offsets(delta: np.ndarray, p0: np.ndarray, p1: np.ndarray, up: np.ndar
     return local
 
 
-def space_jacobians(model: CurveModel, block: CurveBlock,
-                    group_params: Mapping[str, Mapping[str, object]]) -> np.ndarray | None:
-    """(n - 2, 3, 3) how a displacement of each interior point of the block's base curves
-    moves the drawn point, through the ``space``-mode groups on the block's group path
-    (``None`` when there are none or none is edited: the identity).
+def path_jacobians(model: CurveModel, path: Sequence[str], n: int,
+                   group_params: Mapping[str, Mapping[str, object]],
+                   count: int = 1) -> np.ndarray | None:
+    """(n - 2, 3, 3) how a displacement of each interior point of ``count`` n-point curves
+    inside the groups ``path`` (innermost first) moves the drawn point (``None`` when none
+    of them is an edited ``space``-mode group: the identity).
 
-    A space-mode group maps an interior point ``x`` of a member to ``A_j x + const``
-    (``A_j`` = its frames at the point's parameter, from
-    :func:`~nodegraph_morph.geometry.curveframes.space_map`); direct-mode groups
-    translate. ``group_params`` holds each group node's params (``kind``, ``alpha``,
-    ``up``).
+    A space-mode group maps an interior point ``x`` of a member to ``x + (C' - C) +
+    (A_j - I)(x - C)`` (``A_j`` its frames at the point's parameter, ``C``, ``C'`` its
+    rest and edited curve there, from
+    :func:`~nodegraph_morph.geometry.curveframes.space_map`). Its rest curve is the
+    centroid of its curves, so moving ``count`` of its ``N`` curves by ``d`` moves ``C``
+    and ``C'`` by ``w d``, ``w = count / N``: the drawn point moves by
+    ``((1 - w) A_j + w I) d`` (the change of the frames themselves is left out).
+    Direct-mode groups translate. ``group_params`` holds each group node's params
+    (``kind``, ``alpha``, ``up``).
     """
-    n = block.point_count
     if n <= 2:
         return None
     total = np.broadcast_to(np.eye(3), (n - 2, 3, 3)).copy()
     found = False
-    u = np.arange(1, n - 1) / (n - 1)
-    for gid in block.group_path:                      # innermost group acts first
+    for gid in path:                                   # innermost group acts first
         ctrl = model.controls.get(gid)
-        if ctrl is None or ctrl.mode != "space" or not np.any(ctrl.points != ctrl.rest):
+        if ctrl is None or ctrl.mode != "space":
             continue
-        params = group_params[gid]
-        kind = str(params["kind"])
-        shape = {"alpha": params["alpha"]} if kind in SHAPE_KINDS else {}
-        a, _, _ = space_map(ctrl.rest, ctrl.points, u, kind, shape, params["up"])
-        total = np.einsum("jab,jbc->jac", a, total)
+        mapped = _space_maps(ctrl, group_params.get(gid), n)
+        if mapped is None:
+            continue
+        share = min(count / max(ctrl.curve_count, 1), 1.0)
+        step = (1.0 - share) * mapped[0] + share * np.eye(3)
+        total = np.einsum("jab,jbc->jac", step, total)
         found = True
     return total if found else None
+
+
+def control_jacobians(model: CurveModel, gid: str,
+                      group_params: Mapping[str, Mapping[str, object]],
+                      step: float = 1e-4) -> np.ndarray | None:
+    """(n - 2, 3, 3) how an edit of group ``gid``'s interior control point j moves its
+    drawn point (:meth:`CurveModel.display_points`), through its ancestors (``None`` when
+    none of them is an edited ``space``-mode group: the identity).
+
+    Such an edit moves all of the group's curves, a share ``w`` of each ancestor's, so
+    it also moves the ancestor's rest and edited curve (``w`` times the edit at that
+    point) and with them its frames: unlike for one base curve, that is not small. The
+    derivative is taken by central differences of the chain of maps (``step`` in mesh
+    units relative to the curve's size), with each ancestor's curves moved by its share;
+    an ancestor whose point count differs from the group's is taken as fixed.
+    """
+    ctrl = model.controls[gid]
+    n = ctrl.points.shape[0]
+    path = model.ancestors(gid)
+    if n <= 2 or not any(
+            model.controls[p].mode == "space"
+            and _space_maps(model.controls[p], group_params.get(p), n) is not None
+            for p in path):
+        return None
+    size = float(np.ptp(ctrl.points, axis=0).max()) or 1.0
+    h = step * size
+    total = np.zeros((n - 2, 3, 3))
+    for j in range(1, n - 1):
+        for k in range(3):
+            d = np.zeros(3)
+            d[k] = h
+            plus = _chain_point(model, path, group_params, ctrl, j, d)
+            minus = _chain_point(model, path, group_params, ctrl, j, -d)
+            total[j - 1, :, k] = (plus - minus) / (2.0 * h)
+    return total
+
+
+def _chain_point(model: CurveModel, path: Sequence[str],
+                 group_params: Mapping[str, Mapping[str, object]], ctrl: ControlCurve,
+                 j: int, d: np.ndarray) -> np.ndarray:
+    """Drawn position (3,) of control point j of ``ctrl`` after moving it (and its
+    curves) by ``d``, through the groups ``path`` (innermost first)."""
+    n = ctrl.points.shape[0]
+    x0 = ctrl.points[j].astype(np.float64)   # where the point is drawn without the move
+    x = x0 + d                                 # ... and with it
+    for gid in path:
+        pc = model.controls[gid]
+        if pc.mode == "direct":
+            if pc.points.shape[0] == n:
+                offset = pc.points[j] - pc.rest[j]
+                x0, x = x0 + offset, x + offset
+            continue
+        params = group_params.get(gid)
+        if params is None or not np.any(pc.points != pc.rest):
+            continue
+        kind = str(params["kind"])
+        shape = {"alpha": params["alpha"]} if kind in SHAPE_KINDS else {}
+        u = np.array([j / (n - 1)])
+        rest, edited = pc.rest.copy(), pc.points.copy()
+        if rest.shape[0] == n:    # this group's curves that moved shift its centroid
+            shift = min(ctrl.curve_count / max(pc.curve_count, 1), 1.0) * (x - x0)
+            rest[j] += shift
+            edited[j] += shift
+        a0, r0, e0 = space_map(pc.rest, pc.points, u, kind, shape, params["up"])
+        a1, r1, e1 = space_map(rest, edited, u, kind, shape, params["up"])
+        x0 = x0 + (e0[0] - r0[0]) + (a0[0] - np.eye(3)) @ (x0 - r0[0])
+        x = x + (e1[0] - r1[0]) + (a1[0] - np.eye(3)) @ (x - r1[0])
+    return x
+
+
+def space_jacobians(model: CurveModel, block: CurveBlock,
+                    group_params: Mapping[str, Mapping[str, object]]) -> np.ndarray | None:
+    """:func:`path_jacobians` of the block's base curves through its group path."""
+    return path_jacobians(model, block.group_path, block.point_count, group_params)
 
 
 def base_edit(edit_vertices: np.ndarray, edit_offsets: np.ndarray, vertex: int, k: int,

@@ -39,13 +39,14 @@ from nodegraph_morph.gui.curve_model import (
     axis_drag,
     base_edit,
     chord_offsets,
+    control_jacobians,
     group_edit,
     nearest_point,
     nearest_segment,
+    path_jacobians,
     plane_drag,
     polyline_segments,
     sample_curves,
-    space_jacobians,
 )
 from nodegraph_morph.gui.mesh_item import LinesItem
 from nodegraph_morph.gui.tool_registry import register_tool
@@ -198,6 +199,10 @@ class CurveEditTool(ViewportTool):
                 self._rebuild()
             return  # a failed evaluation keeps the curves shown
         model = CurveModel.from_sets(result.curve_sets)
+        doc = self.viewport.document if self.viewport is not None else None
+        if doc is not None:  # how space-mode groups map their members, for the display
+            model.group_params = {g: doc.graph.node(g).params for g in model.controls
+                                  if doc.graph.has_node(g)}
         if model.same_structure(self.model):
             model.adopt_caches(self.model)
         self.model = model
@@ -513,12 +518,15 @@ class CurveEditTool(ViewportTool):
         self._drag = _Drag(handle, node_id, start, QtCore.QPointF(press), params)
         if handle.kind == "base":
             block = self.model.blocks[handle.key[0]]
-            groups = {g: doc.graph.node(g).params for g in block.group_path
-                      if doc.graph.has_node(g)}
-            if len(groups) == len(block.group_path):
-                jac = space_jacobians(self.model, block, groups)
-                if jac is not None:
-                    self._drag.inverse = np.linalg.inv(jac[handle.index - 1])
+            path, n = block.group_path, block.point_count
+        else:  # a nested control curve: through the groups around it
+            path, n = self.model.ancestors(handle.key), len(self.model.controls[handle.key].points)
+        groups = {g: doc.graph.node(g).params for g in path if doc.graph.has_node(g)}
+        if len(groups) == len(path) and 1 <= handle.index <= n - 2:
+            jac = path_jacobians(self.model, path, n, groups) if handle.kind == "base" \
+                else control_jacobians(self.model, handle.key, groups)
+            if jac is not None:
+                self._drag.inverse = np.linalg.inv(jac[handle.index - 1])
         self._update_marker()
         return True
 
@@ -566,6 +574,8 @@ class CurveEditTool(ViewportTool):
     def _write(self, delta: np.ndarray) -> None:
         drag = self._drag
         handle, params = drag.handle, drag.params
+        if drag.inverse is not None:  # undo the rotations of space-mode groups around it
+            delta = drag.inverse @ delta
         if handle.kind == "group":
             n = len(self.model.controls[handle.key].points)
             values = {"edit": group_edit(params["edit"], n, handle.index, delta)}
@@ -573,8 +583,6 @@ class CurveEditTool(ViewportTool):
             b, row = handle.key
             block = self.model.blocks[b]
             k = block.point_count - 2
-            if drag.inverse is not None:  # undo the rotations of space-mode groups
-                delta = drag.inverse @ delta
             offset = chord_offsets(delta, block.points[row, 0], block.points[row, -1],
                                    np.asarray(params["up"]), params["offset_units"])[0]
             ev, eo = base_edit(params["edit_vertices"], params["edit_offsets"],

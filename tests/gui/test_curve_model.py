@@ -12,6 +12,7 @@ from nodegraph_morph.gui.curve_model import (
     axis_drag,
     base_edit,
     chord_offsets,
+    control_jacobians,
     group_edit,
     nearest_segment,
     plane_drag,
@@ -230,3 +231,42 @@ def test_direct_mode_groups_need_no_correction(tmp_path):
     model = CurveModel.from_sets([("root", curves)])
     params = {g: graph.node(g).params for g in curves.blocks[0].group_path}
     assert space_jacobians(model, curves.blocks[0], params) is None
+
+
+def _space_root(tmp_path):
+    graph = _curvegraph.build(tmp_path)
+    graph.set_params("root", mode="space", points=4, up=(0.0, 0.0, 1.0),
+                     edit=[[0.15, 0.1, 0.3], [0.2, -0.1, 0.25]])
+    curves = graph.evaluate("root", output="curves")
+    model = CurveModel.from_sets([("root", curves)])
+    model.group_params = {g: graph.node(g).params for g in model.controls}
+    return graph, curves, model
+
+
+def test_below_a_space_mode_group_a_nested_control_curve_is_drawn_at_its_curves_centroid(
+        tmp_path):
+    _graph, curves, model = _space_root(tmp_path)
+    left = np.concatenate([b.points for b in curves.blocks if "left" in b.group_path])
+    drawn = model.display_points("left")
+    np.testing.assert_allclose(drawn, left.mean(axis=0), atol=1e-9)  # where its curves are
+    raw = curves.controls["left"].points
+    assert np.abs(drawn[1:-1] - raw[1:-1]).max() > 0.05     # not where the raw points are
+
+
+def test_below_a_space_mode_group_a_nested_control_point_drag_lands_under_the_mouse(tmp_path):
+    graph, _curves, model = _space_root(tmp_path)
+    index, delta = 1, np.array([0.004, -0.003, 0.005])   # a step of a drag
+    params = {g: graph.node(g).params for g in model.ancestors("left")}
+    jac = control_jacobians(model, "left", params)
+    assert jac is not None and not np.allclose(jac[index - 1], np.eye(3))
+    before = model.display_points("left")[index].copy()
+    local = np.linalg.solve(jac[index - 1], delta)
+    graph.set_param("left", "edit", group_edit(graph.node("left").params["edit"], 4, index,
+                                               local))
+    after_curves = graph.evaluate("root", output="curves")
+    after = CurveModel.from_sets([("root", after_curves)])
+    after.group_params = {g: graph.node(g).params for g in after.controls}
+    moved = after.display_points("left")[index] - before
+    # to first order: the root's frames turn as its rest curve follows the edit
+    np.testing.assert_allclose(moved, delta, atol=0.05 * np.linalg.norm(delta))
+    assert not np.allclose(local, delta, atol=0.2 * np.linalg.norm(delta))  # a real correction
