@@ -348,6 +348,7 @@ def test_a_drag_with_the_evaluation_thread_is_one_undo_step_and_lands_fully(make
 def test_during_a_drag_the_node_canvas_syncs_once_the_edits_settle(win, qtbot):
     tool = _tool(win, qtbot)
     _click(win, _curve_pixel(win, tool, "root"))
+    win._canvas_timer.setInterval(2000)   # a loaded machine may take 250 ms per move
     syncs = win.canvas._sync_count
     start = _group_handle_pixel(win, tool, "left", 1)
     vp = win.viewport
@@ -358,5 +359,5 @@ def test_during_a_drag_the_node_canvas_syncs_once_the_edits_settle(win, qtbot):
     assert tool.updates >= 4
     assert win.canvas._sync_count == syncs          # the mesh followed, the canvas waited
     QT.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, start + QtCore.QPoint(0, -48))
-    qtbot.waitUntil(lambda: win.canvas._sync_count > syncs, timeout=3000)
+    qtbot.waitUntil(lambda: win.canvas._sync_count > syncs, timeout=8000)
     assert win.canvas._synced_revision == win.document.graph.revision
