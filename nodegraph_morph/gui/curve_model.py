@@ -182,10 +182,18 @@ def _space_maps(ctrl: ControlCurve, params: Mapping[str, object] | None, n: int
     (``None`` when the group is not edited or its params are unknown)."""
     if params is None or not np.any(ctrl.points != ctrl.rest):
         return None
+    return _map_between(ctrl.rest, ctrl.points, params, n)
+
+
+def _map_between(rest: np.ndarray, edited: np.ndarray, params: Mapping[str, object], n: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`~nodegraph_morph.geometry.curveframes.space_map` of a group's rest and edited
+    control curves, with the group node's params, at the interior points of n-point
+    members."""
     kind = str(params["kind"])
     shape = {"alpha": params["alpha"]} if kind in SHAPE_KINDS else {}
     u = np.arange(1, n - 1) / (n - 1)
-    return space_map(ctrl.rest, ctrl.points, u, kind, shape, params["up"])
+    return space_map(rest, edited, u, kind, shape, params["up"])
 
 
 # -- sampling ---------------------------------------------------------------------------
@@ -299,18 +307,17 @@ def chord_offsets(delta: np.ndarray, p0: np.ndarray, p1: np.ndarray, up: np.ndar
 
 
 def path_jacobians(model: CurveModel, path: Sequence[str], n: int,
-                   group_params: Mapping[str, Mapping[str, object]],
-                   count: int = 1) -> np.ndarray | None:
-    """(n - 2, 3, 3) how a displacement of each interior point of ``count`` n-point curves
-    inside the groups ``path`` (innermost first) moves the drawn point (``None`` when none
-    of them is an edited ``space``-mode group: the identity).
+                   group_params: Mapping[str, Mapping[str, object]]) -> np.ndarray | None:
+    """(n - 2, 3, 3) how a displacement of each interior point of one n-point curve inside
+    the groups ``path`` (innermost first) moves the drawn point (``None`` when none of
+    them is an edited ``space``-mode group: the identity).
 
     A space-mode group maps an interior point ``x`` of a member to ``x + (C' - C) +
     (A_j - I)(x - C)`` (``A_j`` its frames at the point's parameter, ``C``, ``C'`` its
     rest and edited curve there, from
     :func:`~nodegraph_morph.geometry.curveframes.space_map`). Its rest curve is the
-    centroid of its curves, so moving ``count`` of its ``N`` curves by ``d`` moves ``C``
-    and ``C'`` by ``w d``, ``w = count / N``: the drawn point moves by
+    centroid of its curves, so moving one of its ``N`` curves by ``d`` moves ``C``
+    and ``C'`` by ``w d``, ``w = 1 / N``: the drawn point moves by
     ``((1 - w) A_j + w I) d`` (the change of the frames themselves is left out).
     Direct-mode groups translate. ``group_params`` holds each group node's params
     (``kind``, ``alpha``, ``up``).
@@ -326,7 +333,7 @@ def path_jacobians(model: CurveModel, path: Sequence[str], n: int,
         mapped = _space_maps(ctrl, group_params.get(gid), n)
         if mapped is None:
             continue
-        share = min(count / max(ctrl.curve_count, 1), 1.0)
+        share = 1.0 / max(ctrl.curve_count, 1)
         step = (1.0 - share) * mapped[0] + share * np.eye(3)
         total = np.einsum("jab,jbc->jac", step, total)
         found = True
@@ -350,10 +357,9 @@ def control_jacobians(model: CurveModel, gid: str,
     ctrl = model.controls[gid]
     n = ctrl.points.shape[0]
     path = model.ancestors(gid)
-    if n <= 2 or not any(
-            model.controls[p].mode == "space"
-            and _space_maps(model.controls[p], group_params.get(p), n) is not None
-            for p in path):
+    maps = {p: _space_maps(model.controls[p], group_params.get(p), n)
+            for p in path if model.controls[p].mode == "space"}
+    if n <= 2 or all(m is None for m in maps.values()):
         return None
     size = float(np.ptp(ctrl.points, axis=0).max()) or 1.0
     h = step * size
@@ -362,20 +368,23 @@ def control_jacobians(model: CurveModel, gid: str,
         for k in range(3):
             d = np.zeros(3)
             d[k] = h
-            plus = _chain_point(model, path, group_params, ctrl, j, d)
-            minus = _chain_point(model, path, group_params, ctrl, j, -d)
+            plus = _chain_point(model, path, group_params, maps, ctrl, j, d)
+            minus = _chain_point(model, path, group_params, maps, ctrl, j, -d)
             total[j - 1, :, k] = (plus - minus) / (2.0 * h)
     return total
 
 
 def _chain_point(model: CurveModel, path: Sequence[str],
-                 group_params: Mapping[str, Mapping[str, object]], ctrl: ControlCurve,
-                 j: int, d: np.ndarray) -> np.ndarray:
+                 group_params: Mapping[str, Mapping[str, object]],
+                 maps: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray] | None],
+                 ctrl: ControlCurve, j: int, d: np.ndarray) -> np.ndarray:
     """Drawn position (3,) of control point j of ``ctrl`` after moving it (and its
-    curves) by ``d``, through the groups ``path`` (innermost first)."""
+    curves) by ``d``, through the groups ``path`` (innermost first); ``maps`` holds the
+    unmoved map of each ``space``-mode group (:func:`_space_maps`)."""
     n = ctrl.points.shape[0]
     x0 = ctrl.points[j].astype(np.float64)   # where the point is drawn without the move
     x = x0 + d                                 # ... and with it
+    eye = np.eye(3)
     for gid in path:
         pc = model.controls[gid]
         if pc.mode == "direct":
@@ -383,21 +392,19 @@ def _chain_point(model: CurveModel, path: Sequence[str],
                 offset = pc.points[j] - pc.rest[j]
                 x0, x = x0 + offset, x + offset
             continue
-        params = group_params.get(gid)
-        if params is None or not np.any(pc.points != pc.rest):
+        unmoved = maps.get(gid)
+        if unmoved is None:
             continue
-        kind = str(params["kind"])
-        shape = {"alpha": params["alpha"]} if kind in SHAPE_KINDS else {}
-        u = np.array([j / (n - 1)])
-        rest, edited = pc.rest.copy(), pc.points.copy()
-        if rest.shape[0] == n:    # this group's curves that moved shift its centroid
+        a0, r0, e0 = (m[j - 1] for m in unmoved)
+        a1, r1, e1 = a0, r0, e0
+        if pc.rest.shape[0] == n:    # this group's curves that moved shift its centroid
             shift = min(ctrl.curve_count / max(pc.curve_count, 1), 1.0) * (x - x0)
+            rest, edited = pc.rest.copy(), pc.points.copy()
             rest[j] += shift
             edited[j] += shift
-        a0, r0, e0 = space_map(pc.rest, pc.points, u, kind, shape, params["up"])
-        a1, r1, e1 = space_map(rest, edited, u, kind, shape, params["up"])
-        x0 = x0 + (e0[0] - r0[0]) + (a0[0] - np.eye(3)) @ (x0 - r0[0])
-        x = x + (e1[0] - r1[0]) + (a1[0] - np.eye(3)) @ (x - r1[0])
+            a1, r1, e1 = (m[j - 1] for m in _map_between(rest, edited, group_params[gid], n))
+        x0 = x0 + (e0 - r0) + (a0 - eye) @ (x0 - r0)
+        x = x + (e1 - r1) + (a1 - eye) @ (x - r1)
     return x
 
 

@@ -136,7 +136,7 @@ class TimingMap(NodeType):
         positions_matter = p["source"] in ("gradient", "falloff")
         incremental = (not ctx.full and topology_same and hasattr(self, "start")
                        and not (positions_matter and not mesh_changes.is_none))
-        painted = self._painted(p, mesh.vertex_count)
+        painted = self._per_vertex(p, "painted", mesh.vertex_count)
         settings = (ctx.settings.frame_start, ctx.settings.frame_end, ctx.settings.fps)
         incremental = incremental and settings == getattr(self, "settings", None)
         self.settings = settings
@@ -191,9 +191,6 @@ class TimingMap(NodeType):
             raise ValueError(f"param '{name}' has {values.shape[0]} values, the mesh has "
                              f"{n} vertices")
         return values
-
-    def _painted(self, p: Any, n: int) -> np.ndarray:
-        return self._per_vertex(p, "painted", n)
 
     def _operator(self, mesh: Mesh, factor: float) -> Any:
         key = (mesh.topology_key, factor)

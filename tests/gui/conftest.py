@@ -125,6 +125,20 @@ def make_window(qtbot, settings, prompts):
 
 
 @pytest.fixture
+def make_gl_window(make_window, qtbot):
+    """Build a shown 1200 x 800 editor window with the OpenGL viewport (``gl`` tests)."""
+
+    def make(threaded: bool = False):
+        window = make_window(use_gl=True, threaded=threaded)
+        window.resize(1200, 800)
+        window.show()
+        qtbot.waitExposed(window)
+        return window
+
+    return make
+
+
+@pytest.fixture
 def window(make_window):
     """An editor window without the viewport, evaluating synchronously."""
     return make_window(use_gl=False)

@@ -18,14 +18,11 @@ QT = QtTest.QTest
 
 
 @pytest.fixture
-def win(make_window, qtbot, tmp_path):
+def win(make_gl_window, qtbot, tmp_path):
     """The editor on the two-group grid morph at frame 12, synchronous evaluation."""
     path = tmp_path / "grid.json"
     save(_curvegraph.build(tmp_path), path)
-    window = make_window(use_gl=True, threaded=False)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+    window = make_gl_window(threaded=False)
     assert window.open_graph(path)
     window.timeline.set_frame(12, emit=True)
     window.viewport.setFocus()
@@ -316,14 +313,11 @@ def test_the_tools_menu_lists_every_registered_tool_with_its_key(win, qtbot):
     assert win.viewport.tool is None
 
 
-def test_a_drag_with_the_evaluation_thread_is_one_undo_step_and_lands_fully(make_window, qtbot,
+def test_a_drag_with_the_evaluation_thread_is_one_undo_step_and_lands_fully(make_gl_window, qtbot,
                                                                           tmp_path):
     path = tmp_path / "grid.json"
     save(_curvegraph.build(tmp_path, n=60), path)
-    window = make_window(use_gl=True, threaded=True)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+    window = make_gl_window(threaded=True)
     assert window.open_graph(path)
     window.viewport.setFocus()
     QT.keyClick(window.viewport, QtCore.Qt.Key_E)

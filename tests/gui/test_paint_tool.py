@@ -18,11 +18,8 @@ pytestmark = pytest.mark.gl
 
 
 @pytest.fixture
-def scene(make_window, qtbot):
-    window = make_window(use_gl=True, threaded=False)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+def scene(make_gl_window, qtbot):
+    window = make_gl_window(threaded=False)
     ids = build_morph(window.document, n=30, covered=900)
     top_view(window, qtbot)
     tool = TimingPaintTool()
@@ -125,13 +122,10 @@ def test_world_radius_paints_every_vertex_within_that_distance(scene, qtbot):
     assert not changed[d > 0.3 + 0.02].any() and changed[d < 0.25].all()
 
 
-def test_a_stroke_during_slow_evaluations_is_still_one_step_and_exact(make_window, qtbot):
+def test_a_stroke_during_slow_evaluations_is_still_one_step_and_exact(make_gl_window, qtbot):
     """The worker thread holds the graph while a slow node evaluates: the stroke's param
     edits wait (latest wins) and land in the stroke's one undo step when it ends."""
-    window = make_window(use_gl=True, threaded=True)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+    window = make_gl_window(threaded=True)
     doc, vp = window.document, window.viewport
     ids = build_morph(doc, n=30, covered=900)
     slow = doc.add_node("guitest.Slow", (400, 0), "slow", ms=40.0)

@@ -16,11 +16,8 @@ pytestmark = pytest.mark.gl
 
 
 @pytest.fixture
-def scene(make_window, qtbot):
-    window = make_window(use_gl=True, threaded=False)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+def scene(make_gl_window, qtbot):
+    window = make_gl_window(threaded=False)
     ids = build_morph(window.document)
     top_view(window, qtbot)
     return window, ids

@@ -15,11 +15,8 @@ pytestmark = pytest.mark.gl
 
 
 @pytest.fixture
-def scene(make_window, qtbot):
-    window = make_window(use_gl=True, threaded=False)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+def scene(make_gl_window, qtbot):
+    window = make_gl_window(threaded=False)
     doc = window.document
     grid = doc.add_node("guitest.Grid", (-400, 0), "grid", n=30, size=2.0)
     after = doc.add_node("guitest.Scale", (0, 0), "after", factor=1.0)

@@ -14,11 +14,8 @@ pytestmark = pytest.mark.gl
 
 
 @pytest.fixture
-def gl_window(make_window, qtbot):
-    window = make_window(use_gl=True, threaded=True)
-    window.resize(1200, 800)
-    window.show()
-    qtbot.waitExposed(window)
+def gl_window(make_gl_window, qtbot):
+    window = make_gl_window(threaded=True)
     return window
 
 
