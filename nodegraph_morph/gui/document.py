@@ -125,8 +125,8 @@ class Document(QObject):
 
     # -- executing commands ----------------------------------------------------------------
     def execute(self, command: cmd.EngineCommand) -> bool:
-        """Apply ``command`` to the engine; push it if accepted. Return whether it was."""
-        self.flush()
+        """Apply ``command`` (made with :meth:`build`) to the engine; push it if accepted.
+        Return whether it was."""
         command.on_done = self._command_done
         command.on_error = self._command_failed
         try:
@@ -158,10 +158,16 @@ class Document(QObject):
         self.last_error = f"undo/redo failed: {command.text()}: {exc}"
         self.refused.emit(self.last_error)
 
-    def _build(self, factory: Any, *args: Any) -> cmd.EngineCommand | None:
-        """Construct a command; a refusal while constructing (unknown node...) is reported."""
+    def build(self, factory: Any, *args: Any, **kwargs: Any) -> cmd.EngineCommand | None:
+        """Construct a command for :meth:`execute`; a refusal while constructing (unknown
+        node...) is reported and gives ``None``.
+
+        Commands snapshot the graph when they are built (what undo restores), so a
+        deferred param edit is applied first: build every command through here.
+        """
+        self.flush()
         try:
-            return factory(self.graph, *args)
+            return factory(self.graph, *args, **kwargs)
         except NodegraphError as exc:
             self._refuse(str(exc))
             return None
@@ -260,7 +266,6 @@ class Document(QObject):
         node if it has a mesh output (creating a second end node would otherwise leave
         no default output to show).
         """
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             node_type = registry.get(type_name)
             base = name or re.sub(r"[^A-Za-z0-9_.\-]", "_", node_type.display_name())
@@ -278,27 +283,25 @@ class Document(QObject):
                 display = shown.id
             elif any(issubclass(p.type, Mesh) for p in node_type.outputs):
                 display = record.id
-        ok = self.execute(cmd.AddNodes(self.graph, [record], text=f"create {record.name}",
-                                       display=display))
-        return record.id if ok else None
+        command = self.build(cmd.AddNodes, [record], text=f"create {record.name}",
+                             display=display)
+        return record.id if command is not None and self.execute(command) else None
 
     def add_records(self, records: list[NodeRecord], links: Iterable[Link] = (),
                     text: str | None = None) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
-        return self.execute(cmd.AddNodes(self.graph, records, links, text))
+        command = self.build(cmd.AddNodes, records, links, text)
+        return command is not None and self.execute(command)
 
     def remove_nodes(self, ids: Iterable[str]) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         ids = list(ids)
         if not ids:
             return False
-        command = self._build(cmd.RemoveNodes, ids)
+        command = self.build(cmd.RemoveNodes, ids)
         return command is not None and self.execute(command)
 
     def connect(self, src: str, out_port: str, dst: str, in_port: str, *,
                 replace: bool = False) -> bool:
         """Connect two ports; with ``replace`` an occupied single input is freed first."""
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             link = Link(self.graph.node(src).id, out_port, self.graph.node(dst).id, in_port)
             drop: list[Link] = []
@@ -311,7 +314,6 @@ class Document(QObject):
         return self.change_links(drop, [link])
 
     def disconnect(self, src: str, out_port: str, dst: str, in_port: str) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             link = Link(self.graph.node(src).id, out_port, self.graph.node(dst).id, in_port)
         except NodegraphError as exc:
@@ -320,8 +322,7 @@ class Document(QObject):
         return self.change_links([link], [])
 
     def change_links(self, disconnect: Iterable[Link] = (), connect: Iterable[Link] = ()) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
-        command = self._build(cmd.ChangeLinks, list(disconnect), list(connect))
+        command = self.build(cmd.ChangeLinks, list(disconnect), list(connect))
         if command is None:
             return False
         if not command.connects and not command.disconnects:
@@ -329,18 +330,16 @@ class Document(QObject):
         return self.execute(command)
 
     def rename(self, node_id: str, new_name: str) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             if self.graph.node(node_id).name == new_name:
                 return False
         except NodegraphError as exc:
             self._refuse(str(exc))
             return False
-        command = self._build(cmd.RenameNode, node_id, new_name)
+        command = self.build(cmd.RenameNode, node_id, new_name)
         return command is not None and self.execute(command)
 
     def move(self, positions: Mapping[str, tuple[float, float]]) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         try:
             moved = {
                 i: (float(p[0]), float(p[1])) for i, p in positions.items()
@@ -351,7 +350,7 @@ class Document(QObject):
             return False
         if not moved:
             return False
-        command = self._build(cmd.MoveNodes, moved)
+        command = self.build(cmd.MoveNodes, moved)
         return command is not None and self.execute(command)
 
     def set_param(self, node_id: str, name: str, value: Any, *, merge: bool = True) -> bool:
@@ -382,23 +381,22 @@ class Document(QObject):
             return True
         if key is not None:
             self.graph.lock.release()
-        return self.execute(cmd.SetParams(self.graph, node.id, values, merge_key=key))
+        command = self.build(cmd.SetParams, node.id, values, merge_key=key)
+        return command is not None and self.execute(command)
 
     def update_settings(self, **values: Any) -> bool:
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         current = self.graph.settings.to_dict()
         if all(k in current and current[k] == v for k, v in values.items()):
             return False
-        command = self._build(cmd.SetSettings, values)
+        command = self.build(cmd.SetSettings, values)
         return command is not None and self.execute(command)
 
     def set_display(self, node_id: str | None) -> bool:
         """Put the display flag on a node with a mesh output (``None`` clears it)."""
-        self.flush()  # commands snapshot the graph: apply a deferred edit first
         if node_id is not None and self.graph.has_node(node_id) and \
                 self.graph.node(node_id).id == cmd.display_id(self.graph):
             return False
-        command = self._build(cmd.SetDisplay, node_id)
+        command = self.build(cmd.SetDisplay, node_id)
         return command is not None and self.execute(command)
 
     # -- queries ---------------------------------------------------------------------------

@@ -319,14 +319,8 @@ class SketchTool(ViewportTool):
         record = NodeRecord(doc.new_id(), SKETCH, name, _free_position(doc.graph, shown.position),
                             {"view": self.view, "reference": self.points.copy(),
                              "space": "screen"})
-        try:
-            command = InsertNode(doc.graph, record, shown.id, port, "mesh", "mesh",
-                                 f"sketch {name}")
-        except NodegraphError as exc:
-            status(vp, str(exc))
-            self._reset_drawing()
-            return
-        if not doc.execute(command):
+        command = doc.build(InsertNode, record, shown.id, port, "mesh", "mesh", f"sketch {name}")
+        if command is None or not doc.execute(command):
             status(vp, doc.last_error or "refused")
             self._reset_drawing()
             return
