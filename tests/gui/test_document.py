@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import pytest
 from _drive import state
@@ -201,3 +203,31 @@ def test_pasting_text_that_is_not_a_graph_is_refused(doc):
 
     with pytest.raises(GraphFileError):
         clipboard.paste_records("hello", doc.graph, new_id=doc.new_id, unique_name=doc.unique_name)
+
+
+def test_an_edit_deferred_behind_an_evaluation_is_its_own_undo_step_before_the_next(doc):
+    """A slider edit made while the evaluation thread holds the graph waits; the next
+    gesture's edit, made once the graph is free, must not swallow it on undo."""
+    a = doc.add_node("guitest.Grid", name="a")
+    start = doc.graph.node(a).params["n"]
+    held, release = threading.Event(), threading.Event()
+
+    def evaluation() -> None:
+        with doc.graph.lock:
+            held.set()
+            release.wait()
+
+    thread = threading.Thread(target=evaluation)
+    thread.start()
+    held.wait()
+    doc.set_param(a, "n", start + 1)
+    assert doc.has_deferred_edit
+    release.set()
+    thread.join()
+    doc.break_merge()                      # the drag ended; a new one starts
+    doc.set_param(a, "n", start + 2)
+    assert doc.graph.node(a).params["n"] == start + 2
+    doc.undo()
+    assert doc.graph.node(a).params["n"] == start + 1
+    doc.undo()
+    assert doc.graph.node(a).params["n"] == start
