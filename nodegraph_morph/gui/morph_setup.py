@@ -11,6 +11,12 @@ and raises :class:`SetupError` with the engine's reason).
   ``indices`` or ``faces`` with the selected ids, K intermediate points, the
   curve kind, ``up`` and units of an existing BaseCurves of the morph), its
   ``source`` and ``target`` wired like that sibling's, its curves into the morph.
+* Starting from meshes only: :func:`plan_base_curves` tells where new curves go
+  (the displayed morph, the nearest morph downstream of the displayed mesh, or a
+  new morph), :func:`target_candidates` lists the mesh-producing nodes whose
+  output has the source's vertex count and faces, and :func:`add_base_curves`
+  creates the BaseCurves with the chosen target - and, if there is no morph, a
+  new ``morph.CurveMorph`` fed by it - and displays the morph, in one step.
 * :func:`group_curves`: a new ``morph.Group`` between the chosen producers
   (nodes feeding the morph's ``curves``) and the morph; ``direct`` mode when
   every member has one control-point count, ``space`` mode otherwise.
@@ -40,27 +46,42 @@ from nodegraph_morph.gui.colors import setup_colors as _setup_colors
 from nodegraph_morph.types import CurveSet, Mesh
 
 __all__ = [
+    "DEFAULT_K",
+    "DEFAULT_KIND",
     "GROUPED",
     "NO_CURVE",
     "NO_GROUP",
     "SELECTED",
+    "CreatedCurves",
     "CurveOwnership",
+    "CurvePlan",
     "SetupError",
+    "TargetCandidate",
+    "TargetChoice",
+    "add_base_curves",
     "create_base_curves",
+    "curve_kinds",
     "curve_ownership",
     "ensure_timing_map",
     "find_morph",
     "group_curves",
     "initial_painted_field",
     "ownership_from_sets",
+    "plan_base_curves",
     "setup_colors",
     "sibling_base_curves",
+    "target_candidates",
 ]
 
 MORPH = "morph.CurveMorph"
 BASE_CURVES = "morph.BaseCurves"
 GROUP = "morph.Group"
 TIMING_MAP = "morph.TimingMap"
+MESH_FILE = "mesh.MeshFile"
+
+#: What a curve morph started from meshes only gets (the BaseCurves defaults).
+DEFAULT_KIND = "catmull-rom"
+DEFAULT_K = 2
 
 #: Feedback colours (RGB in [0, 1]) of the setup state of each vertex.
 NO_CURVE = HIGHLIGHT                 # no curve moves it: orange, as in "covered" feedback
@@ -125,6 +146,170 @@ def _source_link(graph: Graph, morph_id: str) -> Link:
     if not links:
         raise SetupError(f"'{sibling.name}' has no source mesh connected")
     return links[0]
+
+
+def _downstream(graph: Graph, start: str) -> Iterable[Node]:
+    """Nodes from ``start`` downstream, breadth first (``start`` first)."""
+    seen = {start}
+    queue = deque([start])
+    while queue:
+        nid = queue.popleft()
+        yield graph.node(nid)
+        for link in graph.links_out_of(nid):
+            if link.dst not in seen:
+                seen.add(link.dst)
+                queue.append(link.dst)
+
+
+def _mesh_port(node: Node) -> str | None:
+    """The node's first Mesh output (``None`` if it has none)."""
+    return next((p.name for p in node.type.outputs if issubclass(p.type, Mesh)), None)
+
+
+def curve_kinds() -> tuple[str, ...]:
+    """The curve kinds a ``morph.BaseCurves`` accepts (its ``kind`` choices)."""
+    from nodegraph_morph import registry
+
+    param = registry.get(BASE_CURVES).param("kind")
+    return tuple(param.choices) if param is not None else (DEFAULT_KIND,)
+
+
+@dataclass(frozen=True)
+class CurvePlan:
+    """Where base curves created from the viewport go (:func:`plan_base_curves`).
+
+    Attributes:
+        morph_id: the CurveMorph they feed; ``None``: a new one is created.
+        sibling_id: a BaseCurves of that morph whose wiring and params the new node
+            copies; ``None``: the target mesh must be chosen (:func:`target_candidates`).
+        source: (node id, output port) of the source mesh when there is no sibling.
+        show_morph: the display is not the morph or after it: display the morph
+            afterwards, so the user sees the result.
+    """
+
+    morph_id: str | None
+    sibling_id: str | None
+    source: tuple[str, str] | None = None
+    show_morph: bool = False
+
+    @property
+    def needs_target(self) -> bool:
+        return self.sibling_id is None
+
+
+def plan_base_curves(graph: Graph, display_id: str | None) -> CurvePlan:
+    """Where new base curves over the displayed mesh go.
+
+    The morph is the displayed CurveMorph or the nearest one upstream of the display
+    (:func:`find_morph`), else the nearest one downstream of it. A morph with a
+    BaseCurves upstream gives that sibling (its wiring is copied). Otherwise the
+    source mesh is the displayed node (if the morph is downstream of it, or there is
+    no morph), or the nearest mesh-producing node upstream of the morph (what feeds
+    its timing, say). Raises :class:`SetupError` when nothing usable is displayed.
+    """
+    if display_id is None or not graph.has_node(display_id):
+        raise SetupError("nothing is displayed: double-click the source mesh's node to show "
+                         "it, select vertices, then press Enter")
+    shown = graph.node(display_id)
+    morph = find_morph(graph, shown.id)
+    downstream = False
+    if morph is None:
+        morph = next((n for n in _downstream(graph, shown.id) if n.type_name == MORPH), None)
+        downstream = morph is not None
+    if morph is not None:
+        sibling = sibling_base_curves(graph, morph.id)
+        if sibling is not None:
+            return CurvePlan(morph.id, sibling.id, None, downstream)
+    if morph is None or downstream:
+        port = _mesh_port(shown)
+        if port is None:
+            raise SetupError(f"'{shown.name}' has no mesh output: display the source mesh")
+        return CurvePlan(morph.id if morph is not None else None, None, (shown.id, port), True)
+    upstream = (n for n in _upstream(graph, morph.id) if n.id != morph.id)
+    source = next(((n.id, port) for n in upstream if (port := _mesh_port(n)) is not None), None)
+    if source is None:
+        raise SetupError(f"'{morph.name}' has no base curves and no mesh upstream: display "
+                         "the source mesh, select vertices, then press Enter")
+    return CurvePlan(morph.id, None, source, False)
+
+
+@dataclass(frozen=True)
+class TargetCandidate:
+    """A node whose mesh output can be the target of new base curves."""
+
+    node_id: str
+    port: str
+    name: str
+    type_name: str
+    vertex_count: int
+
+    @property
+    def label(self) -> str:
+        return f"{self.name}  ({self.type_name}, {self.vertex_count} vertices)"
+
+
+@dataclass(frozen=True)
+class TargetChoice:
+    """The source mesh of new base curves and the meshes it can travel to.
+
+    Attributes:
+        source: (node id, output port); source_name: that node's name.
+        vertex_count: the source mesh's vertex count.
+        candidates: ``mesh.MeshFile`` nodes first, then other mesh producers, each in
+            graph order.
+    """
+
+    source: tuple[str, str]
+    source_name: str
+    vertex_count: int
+    candidates: tuple[TargetCandidate, ...]
+
+
+def _mesh_of(graph: Graph, node_id: str, port: str) -> Mesh:
+    node = graph.node(node_id)
+    try:
+        mesh = graph.evaluate(node_id, output=port, copy=False)
+    except NodegraphError as exc:
+        raise SetupError(f"the source mesh '{node.name}' does not evaluate: {exc}") from None
+    if not isinstance(mesh, Mesh):
+        raise SetupError(f"'{node.name}' output '{port}' is not a mesh")
+    return mesh
+
+
+def target_candidates(graph: Graph, plan: CurvePlan) -> TargetChoice:
+    """The nodes whose mesh has the plan's source's vertex count and faces (evaluates every
+    mesh-producing node, cached outputs, under ``graph.lock``). Left out: the source
+    itself, nodes that write files (``mesh.Export``), nodes that fail, and the plan's
+    morph and everything after it (wiring those would make a cycle). Raises
+    :class:`SetupError` saying what to load when there is none."""
+    if plan.source is None:
+        raise SetupError("the morph's base curves already choose the target mesh")
+    src_id, src_port = plan.source
+    blocked = {src_id}
+    if plan.morph_id is not None:
+        blocked.update(n.id for n in _downstream(graph, plan.morph_id))
+    found: list[TargetCandidate] = []
+    with graph.lock:
+        source = _mesh_of(graph, src_id, src_port)
+        for node in graph.nodes:
+            port = _mesh_port(node)
+            if port is None or node.id in blocked or getattr(node.type, "writes_files", False):
+                continue
+            try:
+                mesh = graph.evaluate(node.id, output=port, copy=False)
+            except NodegraphError:
+                continue
+            if isinstance(mesh, Mesh) and mesh.vertex_count == source.vertex_count \
+                    and mesh.topology_key == source.topology_key:
+                found.append(TargetCandidate(node.id, port, node.name, node.type_name,
+                                             mesh.vertex_count))
+    found.sort(key=lambda c: c.type_name != MESH_FILE)  # stable: graph order within
+    name = graph.node(src_id).name
+    if not found:
+        raise SetupError(f"no target mesh for '{name}': load a mesh with the same "
+                         f"{source.vertex_count} vertices and faces (a {MESH_FILE} node), "
+                         "then press Enter again")
+    return TargetChoice(plan.source, name, source.vertex_count, tuple(found))
 
 
 # -- ownership and feedback -----------------------------------------------------------------
@@ -249,6 +434,90 @@ def create_base_curves(document: Any, morph_id: str, ids: np.ndarray, element: s
             Link(nid, "curves", morph_id, "curves"),
         ]), document, "wire the base curves")
     return nid
+
+
+@dataclass(frozen=True)
+class CreatedCurves:
+    """What :func:`add_base_curves` made: the BaseCurves and the morph it feeds."""
+
+    curves_id: str
+    morph_id: str
+    new_morph: bool
+
+
+def _free_spot(graph: Graph, x: float, y: float, gap: float = 150.0) -> tuple[float, float]:
+    """(x, y), moved below the nodes already near it."""
+    near = [n.position[1] for n in graph.nodes
+            if abs(n.position[0] - x) < 100.0 and abs(n.position[1] - y) < gap]
+    return x, (max(near) + gap) if near else y
+
+
+def _show(document: Any, morph_id: str) -> None:
+    shown = document.display_node()
+    if shown is None or shown.id != morph_id:
+        _check(document.set_display(morph_id), document, "display the morph")
+
+
+def add_base_curves(document: Any, plan: CurvePlan, ids: np.ndarray, element: str, k: int,
+                    target: str | None = None, kind: str = DEFAULT_KIND,
+                    name: str = "curves") -> CreatedCurves:
+    """One undo step: new base curves over ``ids`` (vertex or face ids, ``element`` =
+    ``"vertices"`` or ``"faces"``) where ``plan`` says.
+
+    With a sibling: :func:`create_base_curves` (``target`` and ``kind`` unused). Without:
+    a BaseCurves (``kind``, K = ``k``) from the plan's source to ``target`` (a node id
+    from :func:`target_candidates`) into the plan's morph, or into a new
+    ``morph.CurveMorph`` when there is none. The morph is displayed when
+    ``plan.show_morph``. Nothing changes when anything is refused (:class:`SetupError`).
+    """
+    graph: Graph = document.graph
+    ids = np.unique(np.asarray(ids, dtype=np.int64))
+    if ids.size == 0:
+        raise SetupError("nothing selected: select vertices or faces first")
+    if not plan.needs_target:
+        assert plan.morph_id is not None
+        with document.macro(f"create base curves ({ids.size} {element})"):
+            nid = create_base_curves(document, plan.morph_id, ids, element, k, name)
+            if plan.show_morph:
+                _show(document, plan.morph_id)
+        return CreatedCurves(nid, plan.morph_id, False)
+    choice = target_candidates(graph, plan)
+    chosen = next((c for c in choice.candidates if c.node_id == target), None)
+    if chosen is None:
+        names = ", ".join(c.name for c in choice.candidates)
+        what = graph.node(target).name if target and graph.has_node(target) else target
+        raise SetupError(f"'{what}' cannot be the target of '{choice.source_name}': choose "
+                         f"one of {names}")
+    if kind not in curve_kinds():
+        raise SetupError(f"unknown curve kind '{kind}': one of {', '.join(curve_kinds())}")
+    src_id, src_port = choice.source
+    params: dict[str, Any] = {"intermediate": int(k), "kind": kind}
+    if element == "faces":
+        params.update(vertices="faces", faces=ids)
+    else:
+        params.update(vertices="indices", indices=ids)
+    sx, sy = graph.node(src_id).position
+    tx, ty = graph.node(chosen.node_id).position
+    spot = _free_spot(graph, max(sx, tx) + 250.0, (sy + ty) / 2.0)
+    text = f"start a curve morph ({ids.size} {element})" if plan.morph_id is None else \
+        f"create base curves ({ids.size} {element})"
+    with document.macro(text):
+        nid = _check(document.add_node(BASE_CURVES, spot, document.unique_name(name), **params),
+                     document, "create base curves")
+        morph_id = plan.morph_id
+        if morph_id is None:
+            morph_id = _check(document.add_node(MORPH, _free_spot(graph, spot[0] + 250.0,
+                                                                  spot[1]),
+                                                document.unique_name("morph")),
+                              document, "create the curve morph")
+        _check(document.change_links((), [
+            Link(src_id, src_port, nid, "source"),
+            Link(chosen.node_id, chosen.port, nid, "target"),
+            Link(nid, "curves", morph_id, "curves"),
+        ]), document, "wire the base curves")
+        if plan.show_morph or plan.morph_id is None:
+            _show(document, morph_id)
+    return CreatedCurves(nid, morph_id, plan.morph_id is None)
 
 
 def group_curves(document: Any, morph_id: str, members: Sequence[str],
