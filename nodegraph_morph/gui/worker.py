@@ -27,6 +27,7 @@ import scipy.sparse as sp
 from PySide6.QtCore import QThread, Signal
 
 from nodegraph_morph.errors import NodeComputeError, NodegraphError
+from nodegraph_morph.geometry.normals import face_incidence, vertex_normals
 from nodegraph_morph.graph import Graph
 from nodegraph_morph.gui.colors import Legend, feedback_colors, feedback_modes
 from nodegraph_morph.types import CurveSet, Mesh
@@ -78,7 +79,6 @@ class Topology:
     edges: np.ndarray
     incidence: sp.csr_matrix
     cull: str | None = None
-    corners: tuple[np.ndarray, np.ndarray, np.ndarray] = ()
 
     @classmethod
     def of(cls, mesh: Mesh) -> Topology:
@@ -88,40 +88,15 @@ class Topology:
         pairs.sort(axis=1)
         edges = np.unique(pairs, axis=0).astype(np.uint32) if len(pairs) else \
             np.zeros((0, 2), np.uint32)
-        n_f = f.shape[0]
-        rows = f.ravel()
-        cols = np.repeat(np.arange(n_f), 3)
-        incidence = sp.csr_matrix(
-            (np.ones(rows.size, dtype=np.float32), (rows, cols)),
-            shape=(mesh.vertex_count, n_f),
-        )
+        incidence = face_incidence(f, mesh.vertex_count)
         faces.flags.writeable = False
         edges.flags.writeable = False
-        corners = tuple(np.ascontiguousarray(f[:, i], dtype=np.intp) for i in range(3))
         return cls(mesh.topology_key, mesh.vertex_count, faces, edges, incidence,
-                   _cull_side(mesh), corners)
+                   _cull_side(mesh))
 
     def vertex_normals(self, vertices: np.ndarray) -> np.ndarray:
         """(V, 3) float32 unit area-weighted normals for float32 positions (V, 3)."""
-        if self.faces.shape[0] == 0:
-            out = np.zeros_like(vertices)
-            out[:, 2] = 1.0
-            return out
-        # one coordinate at a time: 1-D gathers are several times faster than row gathers
-        c0, c1, c2 = self.corners
-        x, y, z = (np.ascontiguousarray(vertices[:, i]) for i in range(3))
-        ax, ay, az = x.take(c0), y.take(c0), z.take(c0)
-        ux, uy, uz = x.take(c1) - ax, y.take(c1) - ay, z.take(c1) - az
-        vx, vy, vz = x.take(c2) - ax, y.take(c2) - ay, z.take(c2) - az
-        face_n = np.empty((c0.size, 3), dtype=vertices.dtype)
-        np.subtract(uy * vz, uz * vy, out=face_n[:, 0])
-        np.subtract(uz * vx, ux * vz, out=face_n[:, 1])
-        np.subtract(ux * vy, uy * vx, out=face_n[:, 2])
-        normals = np.asarray(self.incidence @ face_n, dtype=np.float32)
-        length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
-        length[length == 0] = 1.0
-        normals /= length[:, None]
-        return normals
+        return vertex_normals(vertices, self.faces, self.incidence)
 
 
 def _cull_side(mesh: Mesh) -> str | None:
