@@ -15,7 +15,8 @@ measured in the same run:
    also the CurveMorph full compute from a CurveSet (preparing every curve and
    its arc-length table), vs the same lerp, for information;
 2. a group edit touching 1% of the vertices, vs the full morph frame
-   (target <= 0.05);
+   (target <= 0.05), each edit after a full frame (cold caches); and the same
+   edit repeated back to back, as while dragging (warm caches), for information;
 3. a frame step where 1% of the vertices are inside their window, vs the full
    morph frame (target <= 0.05);
 4. creating base curves for 100k vertices (target < 500 ms), vs a numpy lerp of
@@ -166,6 +167,12 @@ def run(quick: bool) -> None:
     g.evaluate("morph", frame=g.frame, copy=False)
     report(f"  (CurveMorph recomputed {g.last_stats.rows('morph')} vertices)",
            g.last_stats.node("morph").ms)
+    # the same edit repeated back to back, as while dragging the group's point: the
+    # touched curves stay in cache (above, each edit follows a full frame that evicted them)
+    drag_ms = best_ms(edit, repeat=15)
+    full4_ms = best_ms(lambda: g.evaluate("morph", frame=next(frames), copy=False), repeat=7)
+    report("group edit repeated back to back (a drag), vs full frames back to back",
+           drag_ms, full4_ms, "full frame")
 
     # 3. 1% of the vertices inside their window: gradient over 100 frames, 1-frame windows.
     g2 = build(nx, ny, spread=100.0, duration=1.0)

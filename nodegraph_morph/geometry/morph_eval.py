@@ -94,60 +94,81 @@ def _write_point(coefficients, m, u, out, v):  # pragma: no cover - compiled
 
 
 @jit
-def _segment_speed(coefficients, i, m, s, n_segments):  # pragma: no cover - compiled
-    """|d curve / du| of curve m at local parameter s of segment i."""
-    t = 1.0 - s
-    w_chord = 6.0 * s * t
-    w0 = t * (1.0 - 3.0 * s)
-    w1 = s * (3.0 * s - 2.0)
+def _sample_weights(per_segment):  # pragma: no cover - compiled
+    """(3, q) weights of (chord, m0, m1) in d curve / ds at the table-interval midpoints."""
+    weights = np.empty((3, per_segment))
+    for q in range(per_segment):
+        s = (q + 0.5) / per_segment
+        t = 1.0 - s
+        weights[0, q] = 6.0 * s * t
+        weights[1, q] = t * (1.0 - 3.0 * s)
+        weights[2, q] = s * (3.0 * s - 2.0)
+    return weights
+
+
+@jit
+def _table_row(coefficients, m, segment_major, weights, cum, out, row):  # pragma: no cover
+    """Table row ``out[row]`` of curve m (midpoint rule on every table interval).
+
+    ``coefficients`` is segment-major (segments, M, 4, 3) when ``segment_major``, else
+    curve-major (M, segments, 4, 3). The chord and the tangents of a segment are read
+    once; ``cum`` (S,) is scratch.
+    """
+    last = out.shape[1] - 1
+    per_segment = weights.shape[1]
+    n_segments = last // per_segment
+    step = 1.0 / last
     total = 0.0
-    for k in range(3):
-        d = ((w_chord * (coefficients[i, m, 2, k] - coefficients[i, m, 0, k])
-              + w0 * coefficients[i, m, 1, k]) + w1 * coefficients[i, m, 3, k]) * n_segments
-        total += d * d
-    return np.sqrt(total)
+    j = 0
+    for i in range(n_segments):
+        a = i if segment_major else m
+        b = m if segment_major else i
+        cx = coefficients[a, b, 2, 0] - coefficients[a, b, 0, 0]
+        cy = coefficients[a, b, 2, 1] - coefficients[a, b, 0, 1]
+        cz = coefficients[a, b, 2, 2] - coefficients[a, b, 0, 2]
+        t0x, t0y, t0z = coefficients[a, b, 1, 0], coefficients[a, b, 1, 1], coefficients[a, b, 1, 2]
+        t1x, t1y, t1z = coefficients[a, b, 3, 0], coefficients[a, b, 3, 1], coefficients[a, b, 3, 2]
+        for q in range(per_segment):
+            wc, w0, w1 = weights[0, q], weights[1, q], weights[2, q]
+            dx = ((wc * cx + w0 * t0x) + w1 * t1x) * n_segments
+            dy = ((wc * cy + w0 * t0y) + w1 * t1y) * n_segments
+            dz = ((wc * cz + w0 * t0z) + w1 * t1z) * n_segments
+            total += step * np.sqrt((dx * dx + dy * dy) + dz * dz)
+            j += 1
+            cum[j] = total
+    out[row, 0] = 0.0
+    if total > 0.0:
+        for j in range(1, last):
+            out[row, j] = cum[j] / total
+    else:
+        for j in range(1, last):
+            out[row, j] = j / last
+    out[row, last] = 1.0
 
 
 @jit
 def _tables_kernel(coefficients, rows, out):  # pragma: no cover - compiled
-    size = out.shape[1]
-    last = size - 1
-    n_segments = coefficients.shape[0]
-    per_segment = last // n_segments
-    step = 1.0 / last
-    cum = np.empty(size)
+    per_segment = (out.shape[1] - 1) // coefficients.shape[0]
+    weights = _sample_weights(per_segment)
+    cum = np.empty(out.shape[1])
     for r in range(rows.shape[0]):
-        m = rows[r]
-        cum[0] = 0.0
-        total = 0.0
-        j = 0
-        for i in range(n_segments):
-            for q in range(per_segment):  # midpoint rule on each table interval
-                total += step * _segment_speed(coefficients, i, m, (q + 0.5) / per_segment,
-                                               n_segments)
-                j += 1
-                cum[j] = total
-        out[m, 0] = 0.0
-        if total > 0.0:
-            for j in range(1, last):
-                out[m, j] = cum[j] / total
-        else:
-            for j in range(1, last):
-                out[m, j] = j / last
-        out[m, last] = 1.0
+        _table_row(coefficients, rows[r], True, weights, cum, out, rows[r])
 
 
 @jit
 def _refresh_kernel(coefficients, rows, packed, table, use_table):  # pragma: no cover
     n_segments = packed.shape[0]
+    per_segment = max((table.shape[1] - 1) // n_segments, 1)
+    weights = _sample_weights(per_segment)
+    cum = np.empty(table.shape[1])
     for r in range(rows.shape[0]):
         m = rows[r]
         for i in range(n_segments):
             for q in range(4):
                 for k in range(3):
                     packed[i, m, q, k] = coefficients[r, i, q, k]
-    if use_table:
-        _tables_kernel(packed, rows, table)
+        if use_table:  # from the curve-major rows just copied (contiguous, in cache)
+            _table_row(coefficients, r, False, weights, cum, table, m)
 
 
 def refresh(
