@@ -164,9 +164,19 @@ class CurveBlock:
 
     def with_points(self, points: np.ndarray, group_path: tuple[str, ...] | None = None
                     ) -> CurveBlock:
-        """The same curves with other control points (and optionally another group path)."""
-        return CurveBlock(self.vertex_ids, points, self.kind, self.shape,
-                          self.group_path if group_path is None else group_path, self.origin)
+        """The same curves with other control points (and optionally another group path).
+
+        The structure signature, once computed, carries over when the point count and
+        the group path stay (a per-frame copy of thousands of blocks does not rebuild
+        it).
+        """
+        path = self.group_path if group_path is None else group_path
+        block = CurveBlock(self.vertex_ids, points, self.kind, self.shape, path, self.origin)
+        known = self.__dict__.get("signature")
+        if known is not None and path == self.group_path and points.shape[1:] == \
+                self.points.shape[1:]:
+            block.__dict__["signature"] = known
+        return block
 
 
 def _hashable(value: Any) -> Any:

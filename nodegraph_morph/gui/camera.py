@@ -152,20 +152,25 @@ class Camera:
         )
         return px, ndc[:, 2]
 
-    def unproject(self, pixels: np.ndarray, depth: np.ndarray | float = -1.0) -> np.ndarray:
-        """Pixels (N, 2) at NDC ``depth`` (-1 near plane, 1 far plane) to world points (N, 3)."""
+    def unproject(self, pixels: np.ndarray, depth: np.ndarray | float = -1.0,
+                  inverse: np.ndarray | None = None) -> np.ndarray:
+        """Pixels (N, 2) at NDC ``depth`` (-1 near plane, 1 far plane) to world points (N, 3).
+
+        ``inverse``: the inverse of :meth:`view_projection`, if the caller has it.
+        """
         px = np.atleast_2d(np.asarray(pixels, float))
         ndc_x = px[:, 0] / self.width * 2.0 - 1.0
         ndc_y = 1.0 - px[:, 1] / self.height * 2.0
         z = np.broadcast_to(np.asarray(depth, float), ndc_x.shape)
-        inv = np.linalg.inv(self.view_projection())
+        inv = np.linalg.inv(self.view_projection()) if inverse is None else inverse
         world = np.column_stack([ndc_x, ndc_y, z, np.ones_like(ndc_x)]) @ inv.T
         return world[:, :3] / world[:, 3:4]
 
     def rays(self, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rays through pixels (N, 2): origins (N, 3) on the near plane, unit directions (N, 3)."""
-        near = self.unproject(pixels, -1.0)
-        far = self.unproject(pixels, 1.0)
+        inverse = np.linalg.inv(self.view_projection())
+        near = self.unproject(pixels, -1.0, inverse)
+        far = self.unproject(pixels, 1.0, inverse)
         d = far - near
         return near, d / np.linalg.norm(d, axis=1, keepdims=True)
 
