@@ -107,6 +107,7 @@ class CurveOptionsDialog(QtWidgets.QDialog):
         self.skip.setEnabled(covered > 0)
         self._covered = covered
         form.addRow(self.skip)
+        self.skip.setVisible(covered > 0)   # nothing to skip: no line that says "the 0"
         buttons = QtWidgets.QDialogButtonBox(QtWidgets.QDialogButtonBox.Ok
                                              | QtWidgets.QDialogButtonBox.Cancel)
         buttons.accepted.connect(self.accept)

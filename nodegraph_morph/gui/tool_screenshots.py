@@ -7,8 +7,8 @@ Run under a display (Xvfb is fine)::
 
 Each sequence drives the real editor with mouse and key events on the viewport
 (as the GL tests do) and grabs the window after every step: files
-``tools_select_*.png``, ``tools_group_*.png``, ``tools_paint_timing_*.png`` and
-``tools_sketch_*.png`` (default ``docs/screenshots``).
+``tools_start_*.png``, ``tools_select_*.png``, ``tools_group_*.png``,
+``tools_paint_timing_*.png`` and ``tools_sketch_*.png`` (default ``docs/screenshots``).
 """
 
 from __future__ import annotations
@@ -86,6 +86,58 @@ def _select(app, window, shot: _Shots) -> None:
     if tool.created:
         window.canvas.select(tool.created)
     shot("curves_created")
+
+
+def _start(app, window, shot: _Shots) -> None:
+    """A first curve morph from two meshes only: S, a box, Enter, the dialog, the morph."""
+    from nodegraph_morph.gui.select_tool import CurveOptionsDialog
+
+    window.splitter.setSizes([900, 600])
+    doc = window.document
+    meshes = REPO / "data" / "meshes"
+    neutral = doc.add_node("mesh.MeshFile", (-400, 0), "neutral",
+                           path=str(meshes / "ict_neutral.obj"))
+    doc.add_node("mesh.MeshFile", (-400, 150), "jaw_open", path=str(meshes / "ict_jawOpen.obj"))
+    doc.set_display(neutral)
+    doc.undo_stack.clear()
+    window.timeline.set_frame(24.0, emit=True)
+    settle(app, window)
+    vp = window.viewport
+    vp.camera.yaw, vp.camera.pitch = 20.0, 5.0
+    vp.frame_all()
+    vp.camera.zoom(0.8)
+    window.canvas.fit()
+    window.tools.activate("select_curves")
+    tool = vp.tool
+    shot("two_meshes")
+    w, h = vp.width(), vp.height()
+    a, b = _pt(w * 0.25, h * 0.45), _pt(w * 0.75, h * 0.80)   # the lower face and the jaw
+    QtTest.QTest.mousePress(vp, LEFT, QtCore.Qt.NoModifier, a)
+    QtTest.QTest.mouseMove(vp, _pt(w * 0.5, h * 0.6))
+    QtTest.QTest.mouseMove(vp, b)
+    QtTest.QTest.mouseRelease(vp, LEFT, QtCore.Qt.NoModifier, b)
+    shot("selected")
+
+    def answer(parent, selected, covered, default_k, element, **asked):
+        dialog = CurveOptionsDialog(parent, selected, covered, default_k, element, **asked)
+        dialog.show()
+        pump(app, 0.2)
+        shot.count += 1
+        path = shot.output / f"{shot.prefix}_{shot.count}_dialog.png"
+        dialog.grab().save(str(path))
+        shot.written.append(path)
+        print(f"wrote {path}", flush=True)
+        options = dialog.options()
+        dialog.close()
+        dialog.deleteLater()
+        return options
+
+    tool.ask = answer
+    QtTest.QTest.keyClick(vp, QtCore.Qt.Key_Return)
+    if tool.created:
+        window.canvas.select(tool.created)
+    window.canvas.fit()
+    shot("morph_created")
 
 
 def _group(app, window, shot: _Shots) -> None:
@@ -186,6 +238,7 @@ def _sketch(app, window, shot: _Shots) -> None:
 
 #: file prefix -> sequence.
 SEQUENCES: dict[str, Callable] = {
+    "tools_start": _start,
     "tools_select": _select,
     "tools_group": _group,
     "tools_paint_timing": _paint,
