@@ -17,9 +17,10 @@ table interval). The inverse (parameter at a fraction of the length) finds the
 table interval by binary search, models the length on it as the cubic Hermite
 interpolant of the node values and of the exact speeds at the interval ends
 (evaluated from the segment coefficients, which constant-speed evaluation reads
-anyway), with the slopes limited so the cubic is monotone, and solves it by
-safeguarded Newton iteration. Inverting the *forward* map this way stays
-accurate where the curve moves slowly (the inverse map is singular there).
+anyway), with the slopes limited so the cubic is monotone, and solves it from
+an inverse-cubic guess with one safeguarded Newton step. Inverting the
+*forward* map this way stays accurate where the curve moves slowly (the
+inverse map is singular there).
 
 Guarantees: fractions are clipped to [0, 1]; ``f = 0`` gives ``u = 0`` and
 ``f = 1`` gives ``u = 1`` exactly (so constant-speed evaluation hits the end
