@@ -107,9 +107,23 @@ class LegendWidget(QtWidgets.QWidget):
         p.end()
 
 
+#: GL renderers that rasterise on the CPU. They implement timer queries by flushing
+#: the frame at each query, which stops the rasteriser threads overlapping the next
+#: frame's work (measured with Mesa llvmpipe: a curve drag went from 31 to 42 updates
+#: per second without them); there the paint's CPU time is the draw time.
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "swiftshader")
+
+
+def software_renderer(name: str) -> bool:
+    """True for a ``GL_RENDERER`` string of a CPU rasteriser (see ``SOFTWARE_RENDERERS``)."""
+    lowered = name.lower()
+    return any(word in lowered for word in SOFTWARE_RENDERERS)
+
+
 class GpuTimer:
     """Time the GPU work of each paint with ``GL_TIME_ELAPSED`` queries, read one frame
-    late so the UI thread never waits for the GPU (``None`` where unsupported)."""
+    late so the UI thread never waits for the GPU (``None`` where unsupported, and not
+    used on software renderers, where the queries cost more than they tell)."""
 
     def __init__(self) -> None:
         self._context: Any = None
@@ -125,6 +139,10 @@ class GpuTimer:
         try:
             if ctx is not self._context:
                 self._context = ctx
+                renderer = GL.glGetString(GL.GL_RENDERER) or b""
+                if software_renderer(renderer.decode(errors="replace")):
+                    self.supported = False
+                    return
                 self._queries = [int(q) for q in np.atleast_1d(GL.glGenQueries(2))]
                 self._frame = 0
             previous = self._queries[(self._frame + 1) % 2]

@@ -211,3 +211,29 @@ def test_a_viewport_tool_gets_events_first_and_paints_an_overlay(gl_window, qtbo
     assert (view["width"], view["height"]) == (vp.width(), vp.height())
     vp.set_tool(None)
     assert tool.viewport is None
+
+
+def test_timer_queries_are_left_out_on_a_software_renderer(gl_window, qtbot, example_path):
+    from OpenGL import GL
+
+    from nodegraph_morph.gui.viewport import software_renderer
+
+    gl_window.open_graph(example_path)
+    _settle(gl_window, qtbot)
+    vp = gl_window.viewport
+    vp.makeCurrent()
+    renderer = GL.glGetString(GL.GL_RENDERER).decode()
+    vp.doneCurrent()
+    # Mesa's llvmpipe flushes the frame at every query: only CPU time is taken there
+    assert vp.gpu_timer.supported == (not software_renderer(renderer))
+    assert vp.last_draw_ms > 0.0
+
+
+def test_software_renderers_are_recognised_by_their_gl_renderer_string():
+    from nodegraph_morph.gui.viewport import software_renderer
+
+    assert software_renderer("llvmpipe (LLVM 15.0.6, 256 bits)")
+    assert software_renderer("Software Rasterizer (swrast)")
+    assert software_renderer("Google SwiftShader")
+    assert not software_renderer("NVIDIA GeForce RTX 4070/PCIe/SSE2")
+    assert not software_renderer("AMD Radeon Pro W6800 (radeonsi, navi21, LLVM 15.0.6)")
