@@ -360,11 +360,11 @@ def _cubic_slope(t: float, rise: float, m0: float, m1: float) -> float:
 
 @jitable
 def _between(x: float, low: float, high: float) -> float:
-    """``x`` clamped to [low, high], written as two selects so that loops calling it
-    vectorise (``min``/``max`` kept the compiled lookup loop scalar); the same
-    value as ``min(max(x, low), high)`` for every number (NaN gives ``low``)."""
-    x = x if x > low else low
-    return x if x < high else high
+    """``min(max(x, low), high)``, bit for bit (NaN stays NaN, -0.0 stays -0.0),
+    written as two selects so that loops calling it vectorise (``min`` and ``max``
+    kept the compiled lookup loop scalar)."""
+    x = low if low > x else x
+    return high if high < x else x
 
 
 @jitable
@@ -422,10 +422,11 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
 
     Queries go in chunks of ``_LOOKUP_CHUNK``, each in passes over small scratch
     arrays: (1) binary search of the table interval and a gather of its
-    segment's coefficients, (2) the end speeds, the monotone slopes, the solve
-    and the curve point - straight-line arithmetic that the compiler vectorises,
-    (3) the end cases and the writes (a query whose parameter lands in another
-    segment than the searched one, at a segment end, is evaluated there). The
+    segment's coefficients, (2) the end speeds, the monotone slopes, the solve,
+    the end cases and the curve point - straight-line arithmetic that the
+    compiler vectorises, (3) NaN fractions and the writes (a query whose
+    parameter lands in another segment than the searched one, at a segment end,
+    is evaluated there). The
     operations are those of one pass per query, so the results are the same
     bits; about 25% faster.
     """
@@ -459,7 +460,7 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
         goal = np.empty(size)
         rise = np.empty(size)
         scale = np.empty(size)
-        special = np.empty(size)
+        f_of = np.empty(size)
         u_of = np.empty(size)
         elsewhere = np.empty(size)
         start_point = np.empty((dim, size))
@@ -490,16 +491,8 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                 s_stop[c] = (node + 1 - segment * per_segment) * step
                 goal[c] = f - fractions[m, node]
                 rise[c] = fractions[m, node + 1] - fractions[m, node]
-                scale[c] = step / total[m]
-                # the parameter where the end cases put it (NaN: none of them)
-                if f != f or not total[m] > 0.0:
-                    special[c] = min(max(f, 0.0), 1.0) if f == f else -1.0
-                elif f <= 0.0:
-                    special[c] = 0.0
-                elif f >= 1.0:
-                    special[c] = 1.0
-                else:
-                    special[c] = -1.0
+                scale[c] = total[m]  # the length for now: divided in pass 2
+                f_of[c] = f
                 for k in range(dim):
                     start_point[k, c] = coefficients[m, segment, 0, k]
                     tangent0[k, c] = coefficients[m, segment, 1, k]
@@ -516,9 +509,10 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                     v_stop = (we0 * chord + we1 * tangent0[k, c]) + we2 * tangent1[k, c]
                     start_sq += v_start * v_start
                     stop_sq += v_stop * v_stop
-                up, target = rise[c], goal[c]
-                m0 = _clamp_slope(np.sqrt(start_sq) * scale[c], up)
-                m1 = _clamp_slope(np.sqrt(stop_sq) * scale[c], up)
+                up, target, length = rise[c], goal[c], scale[c]
+                per_length = step / length
+                m0 = _clamp_slope(np.sqrt(start_sq) * per_length, up)
+                m1 = _clamp_slope(np.sqrt(stop_sq) * per_length, up)
                 # the rule of _solve_interval_numpy, written out (a call to a helper
                 # holding it kept this loop scalar)
                 t = _inverse_guess(target, up, m0, m1)
@@ -528,7 +522,11 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                 candidate_residual = _cubic_value(candidate, up, m0, m1) - target
                 keep = 1.0 if abs(candidate_residual) < abs(residual) else 0.0
                 u = (node_of[c] + (t + keep * (candidate - t))) / intervals
-                u = special[c] if special[c] >= 0.0 else u
+                # the end cases (a NaN fraction is handled in pass 3)
+                f = f_of[c]
+                u = 1.0 if f >= 1.0 else u
+                u = 0.0 if f <= 0.0 else u
+                u = u if length > 0.0 else _between(f, 0.0, 1.0)
                 u_of[c] = u
                 # locate(u) and basis(s, 0), as floats
                 x = u * n_segments
