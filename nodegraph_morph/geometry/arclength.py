@@ -14,7 +14,8 @@ keeps a reference to them. It holds, per curve:
 
 Lengths come from composite 4-point Gauss-Lobatto quadrature (``panels`` per
 table interval). The inverse (parameter at a fraction of the length) finds the
-table interval by binary search, models the length on it as the cubic Hermite
+table interval by binary search (started between the intervals of its bucket,
+:func:`bucket_index`), models the length on it as the cubic Hermite
 interpolant of the node values and of the exact speeds at the interval ends
 (evaluated from the segment coefficients, which constant-speed evaluation reads
 anyway), with the slopes limited so the cubic is monotone, and solves it from
@@ -34,7 +35,8 @@ polygons turning by up to about 20 degrees per point), and within ``2e-3``
 (``2e-4`` at 16) on arbitrary random control polygons, whose curves can have
 near-cusps; the error shrinks like ``intervals_per_segment ** -4``. Lengths
 (``cumulative``, ``length_at``) are accurate to 1e-9 relative on such curves.
-Memory: ``8 (K + 1)`` bytes per curve for ``fractions``.
+Memory: ``8 (K + 1)`` bytes per curve for ``fractions`` and ``K + 1`` for
+``buckets``, the index that starts each lookup's search near its interval.
 """
 
 from __future__ import annotations
@@ -78,10 +80,13 @@ class ArcLengthTable:
 
     Build with :func:`arc_length_table`. Attributes: ``curves`` (the
     :class:`PreparedCurves`), ``segment_lengths`` (M, segments),
-    ``cumulative`` (M, segments + 1), ``total`` (M,), ``fractions`` (M, K + 1).
+    ``cumulative`` (M, segments + 1), ``total`` (M,), ``fractions`` (M, K + 1),
+    ``buckets`` (M, K + 1) the search index of the fractions
+    (:func:`bucket_index`).
     """
 
-    __slots__ = ("cumulative", "curves", "fractions", "panels", "segment_lengths", "total")
+    __slots__ = ("buckets", "cumulative", "curves", "fractions", "panels", "segment_lengths",
+                 "total")
 
     def __init__(
         self,
@@ -95,6 +100,7 @@ class ArcLengthTable:
         self.cumulative = _running_total(segment_lengths)
         self.total = np.ascontiguousarray(self.cumulative[:, -1])
         self.fractions = fractions
+        self.buckets = bucket_index(fractions)
         self.panels = panels
 
     @property
@@ -164,6 +170,7 @@ class ArcLengthTable:
         self.cumulative[row_index] = cumulative
         self.total[row_index] = cumulative[:, -1]
         self.fractions[row_index] = fractions
+        self.buckets[row_index] = bucket_index(fractions)
 
     def _queries(
         self, values: ArrayLike, rows: ArrayLike | None
@@ -336,6 +343,58 @@ def _build(
     return lengths, fractions
 
 
+def bucket_index(fractions: FloatArray) -> NDArray[np.unsignedinteger]:
+    """Search index (M, B + 1) of non-decreasing node fractions (M, K + 1), B = K.
+
+    A lookup puts the fraction f in bucket ``b = min(int(f * B), B - 1)``.
+    ``index[m, b]`` is the table interval (the largest node ``j <= K - 1`` with
+    ``fractions[m, j] <= g``) of the smallest fraction g of bucket b
+    (:func:`bucket_starts`), so every fraction of the bucket lies in an interval
+    between ``index[m, b]`` and ``index[m, b + 1]``: the lookup's binary search
+    starts there (about one step instead of log2 K). uint8 (uint16 when K > 255):
+    ``K + 1`` bytes per curve.
+    """
+    n_curves, size = fractions.shape
+    intervals = size - 1
+    dtype = np.uint8 if intervals <= 255 else np.uint16
+    index = np.empty((n_curves, intervals + 1), dtype=dtype)
+    starts = bucket_starts(intervals)
+    if numba_enabled():
+        _bucket_kernel(np.ascontiguousarray(fractions), starts, index)
+        return index
+    inner = fractions[:, 1:intervals]
+    for b, g in enumerate(starts):
+        index[:, b] = np.count_nonzero(inner <= g, axis=1)
+    return index
+
+
+@functools.cache
+def bucket_starts(n_buckets: int) -> FloatArray:
+    """(B + 1,) the smallest fraction of each bucket ``min(int(f * B), B - 1)`` as the
+    lookup computes it (the last entry, 1.0, closes the last bucket)."""
+    starts = np.empty(n_buckets + 1)
+    for b in range(n_buckets + 1):
+        g = b / n_buckets
+        while g > 0.0 and int(np.nextafter(g, -1.0) * n_buckets) >= b:
+            g = np.nextafter(g, -1.0)
+        while int(g * n_buckets) < b:
+            g = np.nextafter(g, 2.0)
+        starts[b] = g
+    starts.flags.writeable = False
+    return starts
+
+
+@jit
+def _bucket_kernel(fractions, starts, index):  # pragma: no cover - compiled
+    intervals = fractions.shape[1] - 1
+    for m in range(fractions.shape[0]):
+        j = 1
+        for b in range(starts.shape[0]):
+            while j < intervals and fractions[m, j] <= starts[b]:
+                j += 1
+            index[m, b] = j - 1
+
+
 # ---------------------------------------------------------------------------
 # Inverse lookups (scalar kernels and their numpy twins, same arithmetic)
 # ---------------------------------------------------------------------------
@@ -421,7 +480,8 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
     """Compiled inverse lookup (and optional evaluation) for curves of dimension ``dim``.
 
     Queries go in chunks of ``_LOOKUP_CHUNK``, each in passes over small scratch
-    arrays: (1) binary search of the table interval and a gather of its
+    arrays: (1) binary search of the table interval from its bucket
+    (:func:`bucket_index`) and a gather of its
     segment's coefficients, (2) the end speeds, the monotone slopes, the solve,
     the end cases and the curve point - straight-line arithmetic that the
     compiler vectorises, (3) NaN fractions and the writes (a query whose
@@ -434,6 +494,7 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
     @jit
     def kernel(
         fractions: FloatArray,
+        buckets: NDArray[np.unsignedinteger],
         total: FloatArray,
         coefficients: FloatArray,
         fraction: FloatArray,
@@ -447,6 +508,7 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
         per_segment = intervals // n_segments
         step = 1.0 / per_segment
         last = n_segments - 1
+        n_buckets = buckets.shape[1] - 1
         n_cols = fraction.shape[1]
         n_queries = fraction.shape[0] * n_cols
         size = max(min(_LOOKUP_CHUNK, n_queries), 1)
@@ -478,8 +540,12 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                 j += 1
                 if j == n_cols:
                     r, j = r + 1, 0
-                node = 0
-                width = intervals
+                # the bucket of f (bucket_index), then a binary search between the
+                # intervals of its two ends
+                b = min(int(_between(f if f == f else 0.0, 0.0, 1.0) * n_buckets),
+                        n_buckets - 1)
+                node = np.intp(buckets[m, b])
+                width = np.intp(buckets[m, b + 1]) - node + 1
                 while width > 1:
                     half = width // 2
                     node += half * int(fractions[m, node + half] <= f)
@@ -626,7 +692,7 @@ def _inverse(
         out = np.empty(fraction.shape + (width,))
         row_array, use_rows = _rows_of(rows)
         _inverse_kernel(curves.dim)(
-            table.fractions, table.total, curves.coefficients, fraction,
+            table.fractions, table.buckets, table.total, curves.coefficients, fraction,
             row_array, use_rows, positions, out,
         )
         return out if positions else out[..., 0]
@@ -636,4 +702,4 @@ def _inverse(
     return evaluate_coefficients(curves.coefficients, u, 0, rows)
 
 
-__all__ = ["ArcLengthTable", "arc_length_table"]
+__all__ = ["ArcLengthTable", "arc_length_table", "bucket_index", "bucket_starts"]

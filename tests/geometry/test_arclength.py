@@ -165,3 +165,59 @@ def test_invalid_arguments(rng):
         arc_length_table(prepared, intervals_per_segment=0)
     with pytest.raises(ValueError):
         arc_length_table(prepared).parameter_at(np.zeros(3))
+
+
+def _plain_interval(fractions: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """The table interval of each fraction, by counting (no index)."""
+    intervals = fractions.shape[1] - 1
+    return np.minimum((fractions[:, None, 1:] <= f[..., None]).sum(axis=-1), intervals - 1)
+
+
+@pytest.mark.parametrize("n_buckets", [1, 3, 24, 255, 300])
+def test_bucket_starts_are_where_the_lookup_changes_bucket(n_buckets):
+    from nodegraph_morph.geometry.arclength import bucket_starts
+
+    starts = bucket_starts(n_buckets)
+    assert starts[0] == 0.0 and starts[-1] == 1.0
+    for b, g in enumerate(starts):
+        assert int(g * n_buckets) >= b                          # g is in bucket b (or after)
+        assert g == 0.0 or int(np.nextafter(g, -1.0) * n_buckets) < b   # and the first one
+
+
+def test_the_bucket_index_brackets_every_interval_search(backend, rng):
+    from nodegraph_morph.geometry.arclength import bucket_index, bucket_starts
+
+    points = np.cumsum(rng.standard_normal((40, 5, 3)), axis=1)
+    points[5, 2:] = points[5, 1]                   # a curve that stops half-way
+    table = arc_length_table(spl.prepare(points, "catmull-rom", alpha=0.5))
+    fractions = table.fractions
+    index = bucket_index(fractions)
+    assert index.dtype == np.uint8 and index.shape == fractions.shape
+    n_buckets = index.shape[1] - 1
+    # queries on every bucket start, just below it, on every table value, and random
+    starts = bucket_starts(n_buckets)
+    queries = np.concatenate([starts, np.nextafter(starts, -1.0)[1:], rng.random(200)])
+    queries = np.broadcast_to(queries, (40, queries.size))
+    queries = np.concatenate([queries, fractions], axis=1)
+    interval = _plain_interval(fractions, queries)
+    bucket = np.minimum((np.clip(queries, 0.0, 1.0) * n_buckets).astype(int), n_buckets - 1)
+    lower = np.take_along_axis(index, bucket, axis=1)
+    upper = np.take_along_axis(index, bucket + 1, axis=1)
+    assert np.all((lower <= interval) & (interval <= upper))
+    # and the lookup lands in that interval: u inside it
+    u = table.parameter_at(np.clip(queries, 0.0, 1.0))
+    intervals = fractions.shape[1] - 1
+    inside = (u * intervals >= interval - 1e-9) & (u * intervals <= interval + 1 + 1e-9)
+    assert np.all(inside)
+
+
+def test_a_rows_update_rebuilds_the_bucket_index(rng):
+    points = rng.standard_normal((10, 4, 3))
+    prepared = spl.prepare(points, "catmull-rom")
+    table = arc_length_table(prepared)
+    moved = points.copy()
+    moved[7, 1:3] = moved[7, 0]                    # most of its length now in the last segment
+    prepared.update([7], moved[[7]])
+    table.update([7])
+    fresh = arc_length_table(spl.prepare(moved, "catmull-rom"))
+    assert np.array_equal(table.buckets, fresh.buckets)
