@@ -98,24 +98,28 @@ class SetupError(Exception):
 
 
 # -- finding nodes --------------------------------------------------------------------------
-def _upstream(graph: Graph, start: str) -> Iterable[Node]:
-    """Nodes from ``start`` upstream, breadth first (``start`` first)."""
+def _walk(graph: Graph, start: str, downstream: bool = False) -> Iterable[Node]:
+    """Nodes from ``start`` upstream (or downstream), breadth first (``start`` first)."""
     seen = {start}
     queue = deque([start])
     while queue:
         nid = queue.popleft()
         yield graph.node(nid)
-        for link in graph.links_into_node(nid):
-            if link.src not in seen:
-                seen.add(link.src)
-                queue.append(link.src)
+        if downstream:
+            nearby = [link.dst for link in graph.links_out_of(nid)]
+        else:
+            nearby = [link.src for link in graph.links_into_node(nid)]
+        for other in nearby:
+            if other not in seen:
+                seen.add(other)
+                queue.append(other)
 
 
 def find_morph(graph: Graph, display_id: str | None) -> Node | None:
     """The displayed CurveMorph, or the nearest one upstream of the displayed node."""
     if display_id is None or not graph.has_node(display_id):
         return None
-    return next((n for n in _upstream(graph, display_id) if n.type_name == MORPH), None)
+    return next((n for n in _walk(graph, display_id) if n.type_name == MORPH), None)
 
 
 def producers(graph: Graph, morph_id: str) -> list[str]:
@@ -125,7 +129,7 @@ def producers(graph: Graph, morph_id: str) -> list[str]:
 
 def sibling_base_curves(graph: Graph, morph_id: str) -> Node | None:
     """A BaseCurves node upstream of the morph (the nearest), to copy wiring and params from."""
-    return next((n for n in _upstream(graph, morph_id) if n.type_name == BASE_CURVES), None)
+    return next((n for n in _walk(graph, morph_id) if n.type_name == BASE_CURVES), None)
 
 
 def find_timing_map(graph: Graph, morph_id: str) -> Node | None:
@@ -146,19 +150,6 @@ def _source_link(graph: Graph, morph_id: str) -> Link:
     if not links:
         raise SetupError(f"'{sibling.name}' has no source mesh connected")
     return links[0]
-
-
-def _downstream(graph: Graph, start: str) -> Iterable[Node]:
-    """Nodes from ``start`` downstream, breadth first (``start`` first)."""
-    seen = {start}
-    queue = deque([start])
-    while queue:
-        nid = queue.popleft()
-        yield graph.node(nid)
-        for link in graph.links_out_of(nid):
-            if link.dst not in seen:
-                seen.add(link.dst)
-                queue.append(link.dst)
 
 
 def _mesh_port(node: Node) -> str | None:
@@ -214,7 +205,8 @@ def plan_base_curves(graph: Graph, display_id: str | None) -> CurvePlan:
     morph = find_morph(graph, shown.id)
     downstream = False
     if morph is None:
-        morph = next((n for n in _downstream(graph, shown.id) if n.type_name == MORPH), None)
+        after = _walk(graph, shown.id, downstream=True)
+        morph = next((n for n in after if n.type_name == MORPH), None)
         downstream = morph is not None
     if morph is not None:
         sibling = sibling_base_curves(graph, morph.id)
@@ -225,7 +217,7 @@ def plan_base_curves(graph: Graph, display_id: str | None) -> CurvePlan:
         if port is None:
             raise SetupError(f"'{shown.name}' has no mesh output: display the source mesh")
         return CurvePlan(morph.id if morph is not None else None, None, (shown.id, port), True)
-    upstream = (n for n in _upstream(graph, morph.id) if n.id != morph.id)
+    upstream = (n for n in _walk(graph, morph.id) if n.id != morph.id)
     source = next(((n.id, port) for n in upstream if (port := _mesh_port(n)) is not None), None)
     if source is None:
         raise SetupError(f"'{morph.name}' has no base curves and no mesh upstream: display "
@@ -287,7 +279,7 @@ def target_candidates(graph: Graph, plan: CurvePlan) -> TargetChoice:
     src_id, src_port = plan.source
     blocked = {src_id}
     if plan.morph_id is not None:
-        blocked.update(n.id for n in _downstream(graph, plan.morph_id))
+        blocked.update(n.id for n in _walk(graph, plan.morph_id, downstream=True))
     found: list[TargetCandidate] = []
     with graph.lock:
         source = _mesh_of(graph, src_id, src_port)
@@ -401,6 +393,13 @@ def _below(x: float, ys_near: Sequence[float], gap: float = 150.0
     return x, (max(ys_near) + gap) if ys_near else 0.0
 
 
+def _selection_params(ids: np.ndarray, element: str) -> dict[str, Any]:
+    """BaseCurves params that give curves to the selected vertex or face ids."""
+    if element == "faces":
+        return {"vertices": "faces", "faces": ids}
+    return {"vertices": "indices", "indices": ids}
+
+
 def create_base_curves(document: Any, morph_id: str, ids: np.ndarray, element: str, k: int,
                        name: str = "curves") -> str:
     """One undo step: a new BaseCurves over ``ids`` (vertex or face ids, ``element`` =
@@ -417,10 +416,7 @@ def create_base_curves(document: Any, morph_id: str, ids: np.ndarray, element: s
         raise SetupError(f"'{sibling.name}' has no target mesh connected")
     params: dict[str, Any] = {k_: sibling.params[k_] for k_ in COPIED_PARAMS}
     params["intermediate"] = int(k)
-    if element == "faces":
-        params.update(vertices="faces", faces=ids)
-    else:
-        params.update(vertices="indices", indices=ids)
+    params.update(_selection_params(ids, element))
     curve_nodes = [n for n in graph.nodes if n.type_name == BASE_CURVES]
     x = sibling.position[0]
     position = _below(x, [n.position[1] for n in curve_nodes if abs(n.position[0] - x)
@@ -492,10 +488,7 @@ def add_base_curves(document: Any, plan: CurvePlan, ids: np.ndarray, element: st
         raise SetupError(f"unknown curve kind '{kind}': one of {', '.join(curve_kinds())}")
     src_id, src_port = choice.source
     params: dict[str, Any] = {"intermediate": int(k), "kind": kind}
-    if element == "faces":
-        params.update(vertices="faces", faces=ids)
-    else:
-        params.update(vertices="indices", indices=ids)
+    params.update(_selection_params(ids, element))
     sx, sy = graph.node(src_id).position
     tx, ty = graph.node(chosen.node_id).position
     spot = _free_spot(graph, max(sx, tx) + 250.0, (sy + ty) / 2.0)

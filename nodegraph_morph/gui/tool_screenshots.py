@@ -43,9 +43,12 @@ class _Shots:
         settle(self.app, self.window)
         self.window.viewport.update()
         pump(self.app, 0.2)
+        self.save(label, grab(self.window))
+
+    def save(self, label: str, image) -> None:
+        """Write ``image`` as the next file of the sequence."""
         self.count += 1
         path = self.output / f"{self.prefix}_{self.count}_{label}.png"
-        image = grab(self.window)
         image.save(str(path))
         self.written.append(path)
         print(f"wrote {path}", flush=True)
@@ -122,11 +125,7 @@ def _start(app, window, shot: _Shots) -> None:
         dialog = CurveOptionsDialog(parent, selected, covered, default_k, element, **asked)
         dialog.show()
         pump(app, 0.2)
-        shot.count += 1
-        path = shot.output / f"{shot.prefix}_{shot.count}_dialog.png"
-        dialog.grab().save(str(path))
-        shot.written.append(path)
-        print(f"wrote {path}", flush=True)
+        shot.save("dialog", dialog.grab())
         options = dialog.options()
         dialog.close()
         dialog.deleteLater()
