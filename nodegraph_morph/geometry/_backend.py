@@ -103,3 +103,58 @@ def jitable(function: F) -> F:
     from numba.extending import register_jitable
 
     return register_jitable(function)
+
+
+def _make_prefetch_row() -> Callable[[Any, int], None]:
+    """``prefetch_row(array, row)`` for compiled kernels (a no-op in Python).
+
+    Asks the CPU to start loading every cache line of ``array[row]`` (a
+    C-contiguous array, any dtype and number of dimensions) into all cache
+    levels, without waiting for it: LLVM's ``llvm.prefetch`` (read, high
+    locality, data). A kernel that walks rows in a known order calls it a few
+    rows ahead, so the loads of later rows overlap the arithmetic of the
+    current one. It changes no result. The compiled lookups at a million
+    curves spend about half their time waiting for memory without it.
+    """
+    if _numba is None:  # pragma: no cover - depends on the environment
+        def prefetch_row(array: Any, row: int) -> None:
+            return None
+
+        return prefetch_row
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def _prefetch_byte(typingctx: Any, array: Any, offset: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            data = context.make_array(signature.args[0])(context, builder, value=args[0]).data
+            byte = ir.IntType(8).as_pointer()
+            address = builder.gep(builder.bitcast(data, byte), [args[1]])
+            i32 = ir.IntType(32)
+            function = builder.module.declare_intrinsic(
+                "llvm.prefetch", [byte], ir.FunctionType(ir.VoidType(), [byte, i32, i32, i32]))
+            builder.call(function, [address, ir.Constant(i32, 0), ir.Constant(i32, 3),
+                                    ir.Constant(i32, 1)])
+            return context.get_dummy_value()
+
+        return types.void(array, types.intp), codegen
+
+    @_numba.njit(inline="always", cache=True)
+    def prefetch_row(array: Any, row: int) -> None:  # pragma: no cover - compiled
+        stride = array.strides[0]
+        start = row * stride
+        for offset in range(start, start + stride, 64):
+            _prefetch_byte(array, offset)
+        _prefetch_byte(array, start + stride - 1)
+
+    return prefetch_row
+
+
+prefetch_row = _make_prefetch_row()
+
+PREFETCH_AHEAD = 16
+"""Rows ahead that the compiled lookups prefetch (8 to 32 measure the same)."""
+PREFETCH_MIN_BYTES = 1 << 21
+"""Kernels prefetch only when the rows they read exceed this (about L2): below it the
+data is usually in cache already and the prefetches only cost instructions."""

@@ -35,7 +35,14 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from nodegraph_morph.geometry._backend import jit, jitable, numba_enabled
+from nodegraph_morph.geometry._backend import (
+    PREFETCH_AHEAD,
+    PREFETCH_MIN_BYTES,
+    jit,
+    jitable,
+    numba_enabled,
+    prefetch_row,
+)
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
@@ -446,7 +453,12 @@ def _evaluate_kernel(dim: int) -> Callable[..., None]:
         """
         n_segments = coefficients.shape[1]
         scale = float(n_segments) ** order
-        for r in range(u.shape[0]):
+        n_rows = u.shape[0]
+        prefetching = n_rows * coefficients.strides[0] >= PREFETCH_MIN_BYTES
+        for r in range(n_rows):
+            ahead = r + PREFETCH_AHEAD
+            if prefetching and ahead < n_rows:
+                prefetch_row(coefficients, rows[ahead] if use_rows else ahead)
             m = rows[r] if use_rows else r
             for j in range(u.shape[1]):
                 i, s = locate(u[r, j], n_segments)

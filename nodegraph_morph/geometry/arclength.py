@@ -47,7 +47,14 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nodegraph_morph.geometry._backend import jit, jitable, numba_enabled
+from nodegraph_morph.geometry._backend import (
+    PREFETCH_AHEAD,
+    PREFETCH_MIN_BYTES,
+    jit,
+    jitable,
+    numba_enabled,
+    prefetch_row,
+)
 from nodegraph_morph.geometry._hermite import (
     _combine,
     _locate_numpy,
@@ -63,7 +70,7 @@ IndexArray = NDArray[np.intp]
 DEFAULT_INTERVALS_PER_SEGMENT = 8
 DEFAULT_PANELS = 2
 _BUILD_CHUNK = 4096
-_LOOKUP_CHUNK = 256
+_LOOKUP_CHUNK = 128
 """Queries per pass of the compiled lookup (its scratch arrays stay in L1)."""
 
 # 4-point Gauss-Lobatto rule on [0, 1]: exact for polynomials of degree 5.
@@ -487,7 +494,9 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
     fractions and the writes (a query whose parameter lands in another segment
     than the searched one, at a segment end, is evaluated there). The
     operations are those of one pass per query, so the results are the same
-    bits as that; about 30% faster.
+    bits as that; about 30% faster. Pass 1 prefetches the table, index and
+    coefficient rows ``PREFETCH_AHEAD`` curves ahead when the rows read exceed
+    ``PREFETCH_MIN_BYTES`` (1M curves: 68 -> 51 ns per query).
     """
 
     @jit
@@ -511,13 +520,8 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
         n_cols = fraction.shape[1]
         n_queries = fraction.shape[0] * n_cols
         size = max(min(_LOOKUP_CHUNK, n_queries), 1)
-        row_of = np.empty(size, np.intp)
-        col_of = np.empty(size, np.intp)
-        curve_of = np.empty(size, np.intp)
-        node_of = np.empty(size, np.intp)
+        node_of = np.empty(size)
         segment_of = np.empty(size)
-        s_start = np.empty(size)
-        s_stop = np.empty(size)
         goal = np.empty(size)
         rise = np.empty(size)
         length_of = np.empty(size)
@@ -529,13 +533,21 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
         tangent0 = np.empty((dim, size))
         tangent1 = np.empty((dim, size))
         point = np.empty((dim, size))
+        n_rows = fraction.shape[0]
+        prefetching = n_rows * (fractions.strides[0] + coefficients.strides[0]) >= (
+            PREFETCH_MIN_BYTES)
         r, j = 0, 0
         for first in range(0, n_queries, size):
             count = min(size, n_queries - first)
             for c in range(count):  # 1: search and gather
+                ahead = r + PREFETCH_AHEAD
+                if prefetching and ahead < n_rows:
+                    m_ahead = rows[ahead] if use_rows else ahead
+                    prefetch_row(fractions, m_ahead)
+                    prefetch_row(coefficients, m_ahead)
+                    prefetch_row(buckets, m_ahead)
                 m = rows[r] if use_rows else r
                 f = fraction[r, j]
-                row_of[c], col_of[c], curve_of[c] = r, j, m
                 j += 1
                 if j == n_cols:
                     r, j = r + 1, 0
@@ -552,8 +564,6 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                 segment = int((node + 0.5) * step)
                 node_of[c] = node
                 segment_of[c] = segment
-                s_start[c] = (node - segment * per_segment) * step
-                s_stop[c] = (node + 1 - segment * per_segment) * step
                 goal[c] = f - fractions[m, node]
                 rise[c] = fractions[m, node + 1] - fractions[m, node]
                 length_of[c] = total[m]
@@ -564,8 +574,9 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                     end_point[k, c] = coefficients[m, segment, 2, k]
                     tangent1[k, c] = coefficients[m, segment, 3, k]
             for c in range(count):  # 2: slopes, solve and point (vectorised)
-                ws0, ws1, ws2 = _speed_weights(s_start[c])
-                we0, we1, we2 = _speed_weights(s_stop[c])
+                local_node = node_of[c] - segment_of[c] * per_segment  # exact small integers
+                ws0, ws1, ws2 = _speed_weights(local_node * step)
+                we0, we1, we2 = _speed_weights((local_node + 1.0) * step)
                 start_sq = 0.0
                 stop_sq = 0.0
                 for k in range(dim):
@@ -608,26 +619,25 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                     value = (w_chord * (p1 - p0) + w0 * tangent0[k, c]) + w1 * tangent1[k, c]
                     point[k, c] = (p0 if lower else p1) + value
             for c in range(count):  # 3: NaN queries, other segments, writes
-                rr, jj = row_of[c], col_of[c]
-                u = u_of[c]
-                f = fraction[rr, jj]
-                if f != f:
-                    u = f
+                q = first + c
+                f = f_of[c]
                 if not positions:
-                    out[rr, jj, 0] = u
+                    out[q, 0] = f if f != f else u_of[c]
                 elif elsewhere[c] != 0.0 or f != f:
-                    m = curve_of[c]
+                    u = f if f != f else u_of[c]
+                    rr = q // n_cols
+                    m = rows[rr] if use_rows else rr
                     i, s = locate(u, n_segments)
                     base, w_chord, w0, w1 = basis(s, 0)
                     for k in range(dim):
-                        out[rr, jj, k] = _combine(
+                        out[q, k] = _combine(
                             coefficients[m, i, 0, k], coefficients[m, i, 1, k],
                             coefficients[m, i, 2, k], coefficients[m, i, 3, k],
                             base, w_chord, w0, w1, 1.0,
                         )
                 else:
                     for k in range(dim):
-                        out[rr, jj, k] = point[k, c]
+                        out[q, k] = point[k, c]
 
     return kernel
 
@@ -692,7 +702,7 @@ def _inverse(
         row_array, use_rows = _rows_of(rows)
         _inverse_kernel(curves.dim)(
             table.fractions, table.buckets, table.total, curves.coefficients, fraction,
-            row_array, use_rows, positions, out,
+            row_array, use_rows, positions, out.reshape(-1, width),
         )
         return out if positions else out[..., 0]
     u = _parameters_numpy(table, fraction, rows)

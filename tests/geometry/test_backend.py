@@ -69,3 +69,54 @@ def test_compiled_kernels_are_cached_on_disk():
     spl.evaluate(np.zeros((1, 3, 3)), np.zeros(1), "linear")
     kernel = _hermite._segments_kernel(3)
     assert not isinstance(kernel._cache, NullCache)
+
+
+def test_prefetch_row_changes_nothing_and_accepts_any_row_layout():
+    if not _backend.numba_available():
+        pytest.skip("numba is not installed")
+    import numba
+
+    @numba.njit
+    def prefetched_sum(array):
+        total = 0.0
+        for row in range(array.shape[0]):
+            _backend.prefetch_row(array, row)
+            _backend.prefetch_row(array, array.shape[0] - 1)   # the last byte of the buffer
+            total += np.sum(array[row:row + 1])
+        return total
+
+    for array in (np.arange(12.0), np.arange(24.0).reshape(4, 2, 3),
+                  np.arange(300, dtype=np.float32).reshape(3, 100),
+                  np.arange(50, dtype=np.uint8).reshape(2, 25)):
+        assert prefetched_sum(array) == array.sum()
+
+
+def _large_batch(rng: np.random.Generator) -> tuple[spl.PreparedCurves, np.ndarray]:
+    """Enough curves that the compiled lookups prefetch (over PREFETCH_MIN_BYTES)."""
+    points = np.cumsum(rng.standard_normal((12_000, 4, 3)), axis=1)
+    curves = spl.prepare(points, "catmull-rom", alpha=0.5)
+    assert curves.coefficients.nbytes > _backend.PREFETCH_MIN_BYTES
+    return curves, rng.random(12_000)
+
+
+def test_prefetching_evaluation_gives_the_bits_of_a_small_one(rng):
+    if not _backend.numba_available():
+        pytest.skip("numba is not installed")
+    curves, u = _large_batch(rng)
+    whole = curves.evaluate(u)
+    rows = np.arange(0, 12_000, 997)                # a few rows: no prefetching
+    assert np.array_equal(curves.evaluate(u[rows], rows), whole[rows])
+    assert np.array_equal(curves.evaluate(u[rows], rows), curves.evaluate(u)[rows])
+
+
+def test_prefetching_constant_speed_gives_the_bits_of_a_small_lookup(rng):
+    if not _backend.numba_available():
+        pytest.skip("numba is not installed")
+    curves, f = _large_batch(rng)
+    table = arc_length_table(curves)
+    whole, u = table.evaluate(f), table.parameter_at(f)
+    rows = np.arange(5, 12_000, 1009)
+    assert np.array_equal(table.evaluate(f[rows], rows), whole[rows])
+    assert np.array_equal(table.parameter_at(f[rows], rows), u[rows])
+    with _backend.numba_disabled():
+        np.testing.assert_allclose(table.evaluate(f), whole, rtol=0, atol=1e-12)
