@@ -126,6 +126,7 @@ class Graph:
         self.revision = 0
         self._topo_cache: list[str] | None = None
         self._into_cache: dict[str, list[Link]] | None = None  # links by destination
+        self._out_cache: dict[str, list[Link]] | None = None  # links by source
         self._upstream_cache: dict[str, list[str]] = {}
         self._upstream_of: list[str] | None = None  # the order _upstream_cache was built on
         self._evaluator = Evaluator(self)
@@ -187,9 +188,19 @@ class Graph:
         return list(self._into_cache.get(node_id, ()))
 
     def links_out_of(self, node: NodeRef, port: str | None = None) -> list[Link]:
-        """Links out of ``node`` (optionally out of one output port)."""
+        """Links out of ``node`` (optionally out of one output port), in connection order."""
         nid = self.node(node).id
-        return [k for k in self._links if k.src == nid and (port is None or k.src_port == port)]
+        if self._out_cache is None:
+            cache: dict[str, list[Link]] = {}
+            for k in self._links:
+                cache.setdefault(k.src, []).append(k)
+            self._out_cache = cache
+        return [k for k in self._out_cache.get(nid, ()) if port is None or k.src_port == port]
+
+    def _forget_links(self) -> None:
+        """Drop the link look-ups (after any change of the links)."""
+        self._into_cache = None
+        self._out_cache = None
 
     def topological_order(self) -> list[str]:
         """Node ids, every node after all of its inputs (stable for a given graph)."""
@@ -216,7 +227,7 @@ class Graph:
     def _edited(self) -> None:
         self.revision += 1
         self._topo_cache = None
-        self._into_cache = None
+        self._forget_links()
 
     def _unique_name(self, base: str) -> str:
         base = re.sub(r"[^A-Za-z0-9_.\-]", "_", base) or "node"
@@ -386,7 +397,7 @@ class Graph:
                 for old in self.links_into(d, in_port):
                     self._remove_link(old)
             self._links.append(link)
-            self._into_cache = None
+            self._forget_links()
             self.dag.add_edge(s.id, d.id)
             self._edited()
             self._evaluator.link_added(link)
@@ -446,7 +457,7 @@ class Graph:
 
     def _remove_link(self, link: Link) -> None:
         self._links.remove(link)
-        self._into_cache = None
+        self._forget_links()
         if not any(k.src == link.src and k.dst == link.dst for k in self._links):
             self.dag.remove_edge(link.src, link.dst)
         self._topo_cache = None

@@ -139,6 +139,9 @@ class CurveBlock:
         group_path: ids of the group nodes the block passed through, leaf first
             (the last entry is the outermost group).
         origin: id of the node that created the curves (a ``morph.BaseCurves``).
+        sums: (n, 3) float64, the sum of ``points`` over the rows, kept current by
+            the producer (updated in place with the points), or ``None``. Groups
+            take their control curve (a centroid) from it without reading the points.
     """
 
     vertex_ids: np.ndarray
@@ -147,6 +150,7 @@ class CurveBlock:
     shape: Mapping[str, Any] = field(default_factory=dict)
     group_path: tuple[str, ...] = ()
     origin: str = ""
+    sums: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -155,6 +159,10 @@ class CurveBlock:
     @property
     def point_count(self) -> int:
         return int(self.points.shape[1])
+
+    def rows_points(self, rows: slice | np.ndarray) -> np.ndarray:
+        """Control points (R, n, 3) of some rows (a view for a slice)."""
+        return self.points[rows]
 
     @cached_property
     def signature(self) -> tuple[Any, ...]:
@@ -177,6 +185,52 @@ class CurveBlock:
                 self.points.shape[1:]:
             block.__dict__["signature"] = known
         return block
+
+
+class OffsetCurveBlock(CurveBlock):
+    """The curves of a plain block moved by one offset per control point, lazily.
+
+    What a ``direct``-mode group outputs: ``points`` is ``base.points + offset``
+    ((M, n, 3) plus (n, 3)), computed when first read and then kept, and
+    :meth:`rows_points` computes only the rows asked for, so a group edit moves
+    no point data until a consumer reads it. Wrapping an offset block adds the
+    offsets (inner first), so ``base`` is always a plain block and every point is
+    ``base + offset`` with one rounding, however deep the groups nest. ``sums``
+    follows from the base's (``base.sums + M * offset``) when the base keeps them.
+
+    The producer makes a new block whenever rows of the base or the offset change
+    (the block is a value; a kept ``points`` is never updated).
+    """
+
+    def __init__(self, block: CurveBlock, offset: np.ndarray, group_path: tuple[str, ...]
+                 ) -> None:
+        if isinstance(block, OffsetCurveBlock):
+            base, offset = block.base, block.offset + offset
+        else:
+            base = block
+        put = object.__setattr__
+        put(self, "vertex_ids", base.vertex_ids)
+        put(self, "kind", base.kind)
+        put(self, "shape", base.shape)
+        put(self, "group_path", group_path)
+        put(self, "origin", base.origin)
+        put(self, "base", base)
+        put(self, "offset", offset)
+        put(self, "sums", None if base.sums is None else base.sums + base.count * offset)
+
+    @cached_property
+    def points(self) -> np.ndarray:  # type: ignore[override]
+        return self.base.points + self.offset
+
+    @property
+    def point_count(self) -> int:
+        return int(self.base.points.shape[1])
+
+    def rows_points(self, rows: slice | np.ndarray) -> np.ndarray:
+        known = self.__dict__.get("points")
+        if known is not None:
+            return known[rows]
+        return self.base.points[rows] + self.offset
 
 
 def _hashable(value: Any) -> Any:

@@ -38,7 +38,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from nodegraph_morph.geometry._backend import jit, numba_enabled
+from nodegraph_morph.geometry._backend import (
+    PREFETCH_AHEAD,
+    PREFETCH_MIN_BYTES,
+    jit,
+    numba_enabled,
+    prefetch_row,
+)
 from nodegraph_morph.geometry._hermite import basis, locate
 from nodegraph_morph.geometry.easing import ease_array
 
@@ -112,14 +118,14 @@ def _table_row(coefficients, m, segment_major, weights, cum, out, row):  # pragm
 
     ``coefficients`` is segment-major (segments, M, 4, 3) when ``segment_major``, else
     curve-major (M, segments, 4, 3). The chord and the tangents of a segment are read
-    once; ``cum`` (S,) is scratch.
+    once and the speeds of its samples computed in a loop of their own (which the
+    compiler vectorises); ``cum`` (S,) is scratch. The running sums are normalised
+    by one reciprocal of the total.
     """
     last = out.shape[1] - 1
     per_segment = weights.shape[1]
     n_segments = last // per_segment
     step = 1.0 / last
-    total = 0.0
-    j = 0
     for i in range(n_segments):
         a = i if segment_major else m
         b = m if segment_major else i
@@ -128,18 +134,22 @@ def _table_row(coefficients, m, segment_major, weights, cum, out, row):  # pragm
         cz = coefficients[a, b, 2, 2] - coefficients[a, b, 0, 2]
         t0x, t0y, t0z = coefficients[a, b, 1, 0], coefficients[a, b, 1, 1], coefficients[a, b, 1, 2]
         t1x, t1y, t1z = coefficients[a, b, 3, 0], coefficients[a, b, 3, 1], coefficients[a, b, 3, 2]
+        base = i * per_segment
         for q in range(per_segment):
             wc, w0, w1 = weights[0, q], weights[1, q], weights[2, q]
             dx = ((wc * cx + w0 * t0x) + w1 * t1x) * n_segments
             dy = ((wc * cy + w0 * t0y) + w1 * t1y) * n_segments
             dz = ((wc * cz + w0 * t0z) + w1 * t1z) * n_segments
-            total += step * np.sqrt((dx * dx + dy * dy) + dz * dz)
-            j += 1
-            cum[j] = total
+            cum[base + q + 1] = step * np.sqrt((dx * dx + dy * dy) + dz * dz)
+    total = 0.0
+    for j in range(1, last + 1):
+        total += cum[j]
+        cum[j] = total
     out[row, 0] = 0.0
     if total > 0.0:
+        scale = 1.0 / total
         for j in range(1, last):
-            out[row, j] = cum[j] / total
+            out[row, j] = cum[j] * scale
     else:
         for j in range(1, last):
             out[row, j] = j / last
@@ -272,7 +282,16 @@ def _inverse(table, m, sigma):  # pragma: no cover - compiled
 @jit
 def _timed_kernel(coefficients, rows, vertex_ids, start, end, frame, code, power, breaks,
                   coeffs, table, use_table, out):  # pragma: no cover - compiled
-    for r in range(rows.shape[0]):
+    n_rows = rows.shape[0]
+    prefetching = n_rows * 64 * coefficients.shape[0] >= PREFETCH_MIN_BYTES
+    for r in range(n_rows):
+        ahead = r + PREFETCH_AHEAD
+        if prefetching and ahead < n_rows:
+            m_ahead = rows[ahead]
+            for i in range(coefficients.shape[0]):
+                prefetch_row(coefficients[i], m_ahead)
+            if use_table:
+                prefetch_row(table, m_ahead)
         m = rows[r]
         s = start[m]
         e = end[m]
@@ -330,7 +349,7 @@ def _tables_numpy(coefficients: FloatArray, rows: IndexArray, out: FloatArray) -
         table = np.empty((m.size, size), dtype=out.dtype)
         table[:, 0] = 0.0
         safe = np.where(total > 0.0, total, 1.0)
-        table[:, 1:last] = np.where(total > 0.0, cum[:, :-1] / safe, inner)
+        table[:, 1:last] = np.where(total > 0.0, cum[:, :-1] * (1.0 / safe), inner)
         table[:, last] = 1.0
         out[m] = table
 

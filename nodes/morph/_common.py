@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -87,3 +87,44 @@ def as_slice(rows: np.ndarray) -> slice | np.ndarray:
     if rows.size and int(rows[-1]) - int(rows[0]) + 1 == rows.size:
         return slice(int(rows[0]), int(rows[-1]) + 1)
     return rows
+
+
+SUM_CHUNK = 1024
+"""Rows per cached partial sum (:class:`ChunkSums`)."""
+
+
+class ChunkSums:
+    """The sum over the rows of a row-aligned array, from cached sums of row chunks.
+
+    :meth:`update` re-sums only the chunks of ``SUM_CHUNK`` rows between the
+    first and the last changed row (all of them on the first call or when
+    ``rows`` is None). Every chunk is always summed the same way (one
+    ``np.add.reduceat`` from a chunk boundary) and the total is the reduction of
+    the chunk sums in order, so an incremental update gives bitwise the total of
+    a full one.
+    """
+
+    def __init__(self) -> None:
+        self.chunks: np.ndarray | None = None
+
+    def update(self, read: Callable[[slice], np.ndarray], count: int, shape: tuple[int, ...],
+               rows: np.ndarray | None = None) -> np.ndarray:
+        """Total (``shape``) over ``count`` rows; ``read(span)`` gives rows (r, *shape).
+
+        ``rows`` are the sorted rows that changed since the last call (None: all).
+        """
+        n_chunks = -(-count // SUM_CHUNK)
+        if n_chunks == 0:
+            return np.zeros(shape)
+        if self.chunks is None or rows is None or self.chunks.shape != (n_chunks, *shape):
+            self.chunks = np.zeros((n_chunks, *shape))
+            first, last = 0, n_chunks - 1
+        elif rows.size == 0:
+            return np.add.reduce(self.chunks, axis=0)
+        else:
+            first, last = int(rows[0]) // SUM_CHUNK, int(rows[-1]) // SUM_CHUNK
+        span = slice(first * SUM_CHUNK, min((last + 1) * SUM_CHUNK, count))
+        part = read(span).reshape(span.stop - span.start, -1)
+        starts = np.arange(0, part.shape[0], SUM_CHUNK)
+        self.chunks[first:last + 1] = np.add.reduceat(part, starts, axis=0).reshape(-1, *shape)
+        return np.add.reduce(self.chunks, axis=0)

@@ -32,6 +32,7 @@ from nodegraph_morph.types import CurveBlock, CurveSet, Mesh, Selection
 from nodes.mesh import check_same_topology
 from nodes.morph._common import (
     CURVE_PARAM_NAMES,
+    ChunkSums,
     array_diff_rows,
     changed,
     curve_params,
@@ -163,7 +164,12 @@ class BaseCurves(NodeType):
         self._place(source, target, p, rows)
         if rebuild:
             kind, shape = curve_shape(p)
-            self.block = CurveBlock(self.vertex_ids, self.points, kind, shape, (), ctx.node_id)
+            self.sums = ChunkSums()
+            self.block = CurveBlock(self.vertex_ids, self.points, kind, shape, (), ctx.node_id,
+                                    np.zeros(self.points.shape[1:]))
+        # the block's sums, updated in place with its points (groups read them)
+        self.block.sums[...] = self.sums.update(
+            lambda span: self.points[span], self.vertex_ids.size, self.points.shape[1:], rows)
         curves = CurveSet((self.block,), {}, source.vertex_count, source)
         if rows is None or rebuild or uncovered:
             ctx.set_changes("curves", Changes.all())

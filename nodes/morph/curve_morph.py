@@ -62,14 +62,15 @@ class _Block:
         self.lo = lo
         self.hi = lo + block.count
         self.all_rows = np.arange(block.count, dtype=np.int64)
-        prepared = splines.prepare(block.points, block.kind, **dict(block.shape))
+        points = block.rows_points(slice(None))  # an offset block is not kept materialised
+        prepared = splines.prepare(points, block.kind, **dict(block.shape))
         self.packed = pack(prepared.coefficients)
         self.table = None if samples is None else arc_tables(self.packed, samples)
 
     def refresh(self, local: np.ndarray, samples: int | None) -> None:
         """Re-prepare curves ``local`` (block rows) from the block's current points."""
         b = self.block
-        prepared = splines.prepare(b.points[as_slice(local)], b.kind, **dict(b.shape))
+        prepared = splines.prepare(b.rows_points(as_slice(local)), b.kind, **dict(b.shape))
         refresh(prepared.coefficients, local, self.packed,
                 self.table if samples is not None else None)
 
@@ -155,6 +156,8 @@ class CurveMorph(NodeType):
             self.set_ranges.append((first, len(self.blocks)))
         self.set_offsets = np.concatenate(
             [[0], np.cumsum([s.count for s in sets])[:-1]]).astype(np.int64)
+        self.set_blocks = [s.blocks for s in sets]
+        self.set_bounds = [np.asarray(s.offsets, dtype=np.int64) for s in sets]
         self.block_starts = np.array([b.lo for b in self.blocks] + [g], dtype=np.int64)
         n = source.vertex_count
         vids = (np.concatenate([b.block.vertex_ids for b in self.blocks]).astype(np.int64)
@@ -236,11 +239,11 @@ class CurveMorph(NodeType):
             return
         every = rows.size == self.vids.size
         cuts = None if every else np.searchsorted(rows, self.block_starts)
+        hit = range(len(self.blocks)) if every else np.flatnonzero(np.diff(cuts)).tolist()
         start, end = self.index.start, self.index.end
-        for b, blk in enumerate(self.blocks):
+        for b in hit:
+            blk = self.blocks[b]
             local = blk.all_rows if every else rows[cuts[b]:cuts[b + 1]] - blk.lo
-            if local.size == 0:
-                continue
             evaluate_timed(blk.packed, local, blk.block.vertex_ids, start[blk.lo:blk.hi],
                            end[blk.lo:blk.hi], frame, self.easing_arrays, blk.table, self.out)
 
@@ -251,8 +254,10 @@ class CurveMorph(NodeType):
         curve_rows = []
         for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
             a, b = self.set_ranges[i]
-            for k in range(a, b):  # the blocks of this set carry this compute's arrays
-                self.blocks[k].block = s.blocks[k - a]
+            if s.blocks is not self.set_blocks[i]:  # carry this compute's arrays
+                self.set_blocks[i] = s.blocks
+                for k in range(a, b):
+                    self.blocks[k].block = s.blocks[k - a]
             if c.is_none:
                 continue
             if c.is_all:
@@ -260,14 +265,13 @@ class CurveMorph(NodeType):
                 idx = np.arange(s.count, dtype=np.int64)
             else:
                 idx = c.indices
-            bounds = [self.blocks[k].lo - self.set_offsets[i] for k in range(a, b)]
-            cuts = np.searchsorted(idx, [*bounds, s.count])
-            for k in range(a, b):
-                blk = self.blocks[k]
-                local = idx[cuts[k - a]:cuts[k - a + 1]] - bounds[k - a]
-                if local.size:
-                    blk.refresh(local, samples)
-                    curve_rows.append(local + blk.lo)
+            bounds = self.set_bounds[i]
+            cuts = np.searchsorted(idx, bounds)
+            for k in np.flatnonzero(np.diff(cuts)).tolist():
+                blk = self.blocks[a + k]
+                local = idx[cuts[k]:cuts[k + 1]] - bounds[k]
+                blk.refresh(local, samples)
+                curve_rows.append(local + blk.lo)
         timing_rows, timing_verts = self._update_windows(timing, ctx)
         frame_rows = self.index.step(ctx.frame)
         rows = union_rows([*curve_rows, timing_rows, frame_rows], self.vids.size)

@@ -8,7 +8,11 @@ the edited control curve is ``rest + offsets``. Members receive the edit:
 ``direct``
     every member curve has the control curve's point count n; offset i is
     added to each curve's point i. The centroid is display only: a change in
-    one member recomputes only that member's rows.
+    one member recomputes only that member's rows. The output blocks are
+    :class:`~nodegraph_morph.types.OffsetCurveBlock` s (the member's curves and
+    one offset, added up over nested groups), so an edit moves no point data
+    until a consumer reads it, and the centroid comes from the members' point
+    sums (``CurveBlock.sums``) where they keep them.
 ``space``
     member curves are expressed in the rotation-minimising frames of the rest
     control curve and placed in the frames of the edited one
@@ -43,12 +47,10 @@ from nodegraph_morph.geometry.curveframes import space_map
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
 from nodegraph_morph.registry import register
-from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet
-from nodes.morph._common import CURVE_KINDS, as_slice, changed
+from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet, OffsetCurveBlock
+from nodes.morph._common import CURVE_KINDS, ChunkSums, as_slice, changed
 
 STRUCTURE_PARAMS = ("mode", "points", "kind", "alpha", "up")
-CHUNK = 1024
-"""Curves per cached partial sum of the centroid."""
 UP_MIN_SINE = 0.1
 """Space mode warns when sin(angle between up and the control curve) is below this."""
 
@@ -94,7 +96,7 @@ class Group(NodeType):
                 or changed(ctx, STRUCTURE_PARAMS)
                 or self._ids_moved(members, member_changes))
         if full:
-            self._allocate(members, signature)
+            self._allocate(members, signature, mode)
         member_rows = self._member_rows(members, member_changes, full)
         rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p, full)
         edit_changed = full or changed(ctx, ("edit",))
@@ -104,7 +106,7 @@ class Group(NodeType):
         self.edit = edit
         if mode == "space":  # every compute: a warning lasts as long as its cause
             self._check_up(ctx, p["up"])
-        self._apply(members, member_rows, mode, p, all_rows)
+        self._apply(members, member_rows, mode, p, all_rows, ctx.node_id)
         out = self._output(members, ctx.node_id, mode, p["kind"])
         if all_rows:
             ctx.set_changes("curves", Changes.all())
@@ -160,16 +162,21 @@ class Group(NodeType):
         return False
 
     # -- bookkeeping ---------------------------------------------------------------
-    def _allocate(self, members: list[CurveSet], signature: Any) -> None:
+    def _allocate(self, members: list[CurveSet], signature: Any, mode: str) -> None:
         self.signature = signature
-        self.out_points = [[np.empty_like(b.points) for b in m.blocks] for m in members]
+        # space mode computes its own points; direct mode outputs lazy offset blocks
+        self.out_points = ([[np.empty_like(b.points) for b in m.blocks] for m in members]
+                           if mode == "space" else None)
         self.member_offsets = np.concatenate(
             [[0], np.cumsum([m.count for m in members])[:-1]]).astype(np.int64)
         self.sums: list[np.ndarray | None] = [None] * len(members)
-        self.chunk_sums: list[list[np.ndarray | None]] = [[None] * len(m.blocks)
-                                                          for m in members]
+        self.chunk_sums = [[ChunkSums() for _ in m.blocks] for m in members]
         self.rest: np.ndarray | None = None
         self.out_blocks: tuple[CurveBlock, ...] | None = None
+        self.offset_blocks: list[list[OffsetCurveBlock | None]] = [
+            [None] * len(m.blocks) for m in members]
+        self.wrapped_blocks: list[list[CurveBlock | None]] = [
+            [None] * len(m.blocks) for m in members]
 
     @staticmethod
     def _member_rows(members: list[CurveSet], changes: list[Changes], full: bool
@@ -182,44 +189,36 @@ class Group(NodeType):
     def _block_points(self, block: CurveBlock, rows: slice, mode: str, n_ctrl: int
                       ) -> np.ndarray:
         """Points (r, n_ctrl, 3) of block rows that enter the centroid."""
-        points = block.points[rows]
-        if block.point_count == n_ctrl and (mode == "direct" or block.kind != "bspline"):
+        points = block.rows_points(rows)
+        if self._raw_points_enter(block, mode, n_ctrl):
             return points
         u = np.broadcast_to(np.arange(n_ctrl) / (n_ctrl - 1), (points.shape[0], n_ctrl))
         return splines.evaluate(points, u, block.kind, **dict(block.shape))
 
+    @staticmethod
+    def _raw_points_enter(block: CurveBlock, mode: str, n_ctrl: int) -> bool:
+        """Whether the block's control points themselves enter the centroid (else samples)."""
+        return block.point_count == n_ctrl and (mode == "direct" or block.kind != "bspline")
+
     def _member_sum(self, i: int, member: CurveSet, rows: np.ndarray | None, mode: str,
                     n_ctrl: int) -> np.ndarray:
-        """Sum of member i's centroid points, from cached per-chunk sums.
+        """Sum of member i's centroid points (rows: the member rows that changed, or None).
 
-        Only the chunks of ``CHUNK`` curves between the first and the last
-        changed row are re-summed (all when ``rows`` is None); every chunk is
-        always summed the same way (``np.add.reduceat`` from a chunk boundary),
-        so an incremental update gives bitwise the sum of a full one.
+        A block whose producer keeps its ``sums`` gives them directly; the others
+        are summed from cached per-chunk sums (:class:`ChunkSums`), re-summing only
+        the chunks that hold changed rows. Either way an incremental update gives
+        bitwise the sum of a full one.
         """
-        cache = self.chunk_sums[i]
         total = np.zeros((n_ctrl, 3))
+        cuts = None if rows is None else np.searchsorted(rows, member.offsets)
         for b, block in enumerate(member.blocks):
-            count = block.count
-            n_chunks = -(-count // CHUNK)
-            if n_chunks == 0:
+            if block.sums is not None and self._raw_points_enter(block, mode, n_ctrl):
+                total += block.sums
                 continue
-            if cache[b] is None or rows is None:
-                cache[b] = np.zeros((n_chunks, n_ctrl, 3))
-                first, last = 0, n_chunks - 1
-            else:
-                lo, hi = np.searchsorted(rows, member.offsets[b:b + 2])
-                if lo == hi:
-                    total += np.add.reduce(cache[b], axis=0)
-                    continue
-                first = int(rows[lo] - member.offsets[b]) // CHUNK
-                last = int(rows[hi - 1] - member.offsets[b]) // CHUNK
-            span = slice(first * CHUNK, min((last + 1) * CHUNK, count))
-            part = self._block_points(block, span, mode, n_ctrl).reshape(-1, n_ctrl * 3)
-            starts = np.arange(0, part.shape[0], CHUNK)
-            cache[b][first:last + 1] = np.add.reduceat(part, starts, axis=0).reshape(
-                -1, n_ctrl, 3)
-            total += np.add.reduce(cache[b], axis=0)
+            local = None if cuts is None else rows[cuts[b]:cuts[b + 1]] - member.offsets[b]
+            total += self.chunk_sums[i][b].update(
+                lambda span, block=block: self._block_points(block, span, mode, n_ctrl),
+                block.count, (n_ctrl, 3), local)
         return total
 
     def _update_centroid(self, members: list[CurveSet], rows: list[np.ndarray], mode: str,
@@ -250,12 +249,12 @@ class Group(NodeType):
 
     # -- applying the edit ---------------------------------------------------------
     def _apply(self, members: list[CurveSet], rows: list[np.ndarray], mode: str, p: Any,
-               all_rows: bool) -> None:
+               all_rows: bool, node_id: str) -> None:
+        if mode == "direct":
+            self._apply_direct(members, rows, all_rows, node_id)
+            return
         edited = self.rest + self.edit
-        # x + (-0.0) == x bitwise for every x (signed zeros too): the pinned end
-        # points and unedited coordinates pass through unchanged.
-        self.direct_offsets = np.where(self.edit == 0.0, -0.0, self.edit).ravel()
-        if mode == "space" and all_rows:
+        if all_rows:
             self.maps = {}
         for i, member in enumerate(members):
             local = rows[i]
@@ -267,15 +266,27 @@ class Group(NodeType):
                 if sel.size == 0:
                     continue
                 sel = as_slice(sel)
-                out = self.out_points[i][b]
-                if mode == "direct" and isinstance(sel, slice):  # one add over flat rows
-                    n = block.point_count * 3
-                    np.add(block.points[sel].reshape(-1, n), self.direct_offsets,
-                           out=out[sel].reshape(-1, n))
-                elif mode == "direct":
-                    out[sel] = block.points[sel] + self.direct_offsets.reshape(-1, 3)
-                else:
-                    out[sel] = self._space(block.points[sel], edited, p)
+                self.out_points[i][b][sel] = self._space(block.rows_points(sel), edited, p)
+
+    def _apply_direct(self, members: list[CurveSet], rows: list[np.ndarray], all_rows: bool,
+                      node_id: str) -> None:
+        """Wrap every member block whose rows (or whose block) changed in a new
+        :class:`OffsetCurveBlock`: no point moves until a consumer reads it."""
+        # x + (-0.0) == x bitwise for every x (signed zeros too): the pinned end
+        # points and unedited coordinates pass through unchanged.
+        offset = np.where(self.edit == 0.0, -0.0, self.edit)
+        self.blocks_changed = all_rows or self.out_blocks is None
+        for i, member in enumerate(members):
+            local = rows[i]
+            cuts = np.searchsorted(local, member.offsets) if local.size else None
+            wrapped = self.wrapped_blocks[i]
+            for b, block in enumerate(member.blocks):
+                hit = cuts is not None and cuts[b] < cuts[b + 1]
+                if all_rows or hit or wrapped[b] is not block:
+                    wrapped[b] = block
+                    self.offset_blocks[i][b] = OffsetCurveBlock(
+                        block, offset, (*block.group_path, node_id))
+                    self.blocks_changed = True
 
     def _space(self, src: np.ndarray, edited: np.ndarray, p: Any) -> np.ndarray:
         n = src.shape[1]
@@ -296,7 +307,10 @@ class Group(NodeType):
 
     # -- output --------------------------------------------------------------------
     def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str) -> CurveSet:
-        if getattr(self, "out_blocks", None) is None:  # same layout: reuse the block objects
+        if mode == "direct":
+            if self.blocks_changed:  # a new tuple tells consumers that blocks changed
+                self.out_blocks = tuple(block for row in self.offset_blocks for block in row)
+        elif getattr(self, "out_blocks", None) is None:  # same layout: reuse the blocks
             self.out_blocks = tuple(
                 CurveBlock(block.vertex_ids, self.out_points[i][b], block.kind, block.shape,
                            (*block.group_path, node_id), block.origin)

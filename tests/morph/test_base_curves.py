@@ -158,3 +158,32 @@ def test_a_vertex_that_does_not_move_keeps_a_point_curve_in_chord_units():
     block = _curves(g).blocks[0]
     assert np.all(np.isfinite(block.points)) and not np.allclose(block.points[5, 1],
                                                                  block.points[5, 0])
+
+
+def test_the_curve_block_keeps_its_point_sums_through_edits_bitwise_as_a_full_build():
+    g, base, _v = _graph_for_sums()
+    g.evaluate(base)
+    g.set_param(base, "edit_vertices", [3, 17])
+    g.set_param(base, "edit_offsets", [[[0.0, 0.1, 0.0], [0.0, 0.0, 0.2]],
+                                       [[0.0, -0.1, 0.0], [0.1, 0.0, 0.0]]])
+    block = g.evaluate(base).blocks[0]
+    assert g.last_stats.rows("base") == 2
+    np.testing.assert_allclose(block.sums, block.points.sum(axis=0), rtol=1e-13)
+    incremental = block.sums.copy()
+    g.evaluator.reset(base.id)
+    assert np.array_equal(g.evaluate(base).blocks[0].sums, incremental)
+
+
+def _graph_for_sums():
+    from _morph_helpers import bent, grid
+
+    import nodegraph_morph as ngm
+
+    v, f = grid(40, 30)
+    g = ngm.Graph()
+    src = g.add_node("morphtest.ArrayMesh", name="src", vertices=v, faces=f)
+    dst = g.add_node("morphtest.ArrayMesh", name="dst", vertices=bent(v), faces=f)
+    base = g.add_node("morph.BaseCurves", name="base", intermediate=2, up=(1, 0, 0))
+    g.connect(src, "mesh", base, "source")
+    g.connect(dst, "mesh", base, "target")
+    return g, base, v

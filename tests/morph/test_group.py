@@ -202,3 +202,29 @@ def test_space_mode_warns_when_up_runs_along_the_control_curve():
     g.set_param(grp, "edit", [[0.0, 0.0, 0.1], [0.0, 0.0, 0.1]])
     g.evaluate(grp)
     assert len(g.evaluator.warnings[grp.id]) == 1  # still there after an unrelated edit
+
+
+def test_a_direct_group_edit_moves_no_point_data_until_it_is_read():
+    g, nodes, root, morph, _v = two_regions()
+    g.evaluate(morph)
+    g.set_param(nodes["left"][1], "edit", [[0, 0.2, 0], [0, 0.1, 0]])
+    g.evaluate(morph)
+    out = g.evaluate(root)
+    left = out.blocks[0]
+    assert "points" not in left.__dict__        # the morph read only the rows it needed
+    base = g.evaluate(nodes["left"][0]).blocks[0]
+    assert left.base is base                    # one offset over the base curves
+    assert np.allclose(left.points[:, 1] - base.points[:, 1], [0, 0.2, 0])
+
+
+def test_group_centroids_come_from_the_members_sums_and_match_their_points():
+    g, nodes, root, _morph, _v = two_regions()
+    g.set_param(nodes["left"][1], "edit", [[0, 0.2, 0], [0, 0.1, 0]])
+    g.set_param(root, "edit", [[0.1, 0, 0], [0, 0, 0.3]])
+    out = g.evaluate(root)
+    members = np.concatenate([b.points for b in g.evaluate(nodes["left"][1]).blocks]
+                             + [b.points for b in g.evaluate(nodes["right"][1]).blocks])
+    ctrl = out.controls[root.id]
+    np.testing.assert_allclose(ctrl.rest, members.mean(axis=0), rtol=0, atol=1e-12)
+    for block in out.blocks:
+        np.testing.assert_allclose(block.sums, block.points.sum(axis=0), rtol=0, atol=1e-10)
