@@ -181,8 +181,8 @@ class CurveBlock:
         path = self.group_path if group_path is None else group_path
         block = CurveBlock(self.vertex_ids, points, self.kind, self.shape, path, self.origin)
         known = self.__dict__.get("signature")
-        if known is not None and path == self.group_path and points.shape[1:] == \
-                self.points.shape[1:]:
+        if known is not None and path == self.group_path and points.shape[1] == \
+                self.point_count:
             block.__dict__["signature"] = known
         return block
 

@@ -45,7 +45,14 @@ from nodegraph_morph.geometry._backend import (
     numba_enabled,
     prefetch_row,
 )
-from nodegraph_morph.geometry._hermite import basis, locate
+from nodegraph_morph.geometry._hermite import (
+    CurveSpec,
+    _segments_kernel,
+    basis,
+    locate,
+    prepare_coefficients,
+    segment_count,
+)
 from nodegraph_morph.geometry.easing import ease_array
 
 FloatArray = NDArray[np.float64]
@@ -53,7 +60,10 @@ IndexArray = NDArray[np.int64]
 
 NUMPY_CHUNK = 1 << 16
 
-__all__ = ["arc_tables", "evaluate_timed", "pack", "refresh", "table_size"]
+__all__ = ["arc_tables", "evaluate_timed", "pack", "refresh", "refresh_points", "table_size"]
+
+REFRESH_CHUNK = 64
+"""Curves per pass of :func:`refresh_points` (its scratch stays in L1)."""
 
 
 def pack(
@@ -202,6 +212,72 @@ def refresh(
         arc_tables(packed, (table.shape[1] - 1) // packed.shape[0], idx, table)
 
 
+def refresh_points(
+    points: FloatArray,
+    offset: FloatArray,
+    rows: IndexArray,
+    spec: CurveSpec,
+    packed: FloatArray,
+    table: NDArray[np.floating] | None,
+    timed: tuple[IndexArray, FloatArray, FloatArray, float,
+                 tuple[int, float, FloatArray, FloatArray], FloatArray] | None = None,
+) -> None:
+    """Re-prepare curves ``rows`` from their control points, in one pass.
+
+    The control points of curve ``m`` are ``points[m] + offset``; its Hermite
+    coefficients go to ``packed[:, m]``, its arc-length table row to
+    ``table[m]`` (when given) and, with ``timed = (vertex_ids, start, end,
+    frame, easing, out)`` (as for :func:`evaluate_timed`), its position at the
+    frame to ``out``. The compiled pass works on chunks of ``REFRESH_CHUNK``
+    curves kept in L1 and writes no temporary array: the same values, bit for
+    bit, as ``prepare_coefficients(points[rows] + offset, spec)``, then
+    :func:`refresh` and :func:`evaluate_timed` (which the numpy path runs).
+
+    Args:
+        points: (M, n, 3) float64 control points of the block.
+        offset: (n, 3) float64 added to every curve's points (``-0.0`` adds nothing,
+            signed zeros included).
+        rows: (R,) int64 curve rows.
+        spec: the curves' kind and shape (``splines.make_spec``); tension,
+            continuity and bias may not vary per curve.
+        packed: (segments, M, 4, 3) coefficients, written in place.
+        table: (M, S) arc-length tables, written in place, or ``None``.
+    """
+    idx = np.ascontiguousarray(rows, dtype=np.int64)
+    if idx.size == 0:
+        return
+    n_curves, n_points = points.shape[:2]
+    if idx.min() < 0 or idx.max() >= n_curves or packed.shape[1] != n_curves:
+        raise IndexError("refresh_points: rows out of range, or packed not one row per curve")
+    if segment_count(spec.kind, n_points) != packed.shape[0] or offset.shape != (n_points, 3):
+        raise ValueError("refresh_points: points, offset and packed segments do not match")
+    if max(spec.tension.shape[0], spec.continuity.shape[0], spec.bias.shape[0]) > 1:
+        raise ValueError("refresh_points: tension, continuity and bias must not vary per curve")
+    if timed is not None:
+        vertex_ids, start, end, frame, easing, out = timed
+        if vertex_ids.shape[0] != n_curves or start.shape[0] != n_curves or (
+                end.shape[0] != n_curves):
+            raise ValueError("vertex_ids, start and end must have one entry per curve")
+    if numba_enabled():
+        use_table = table is not None
+        if timed is None:
+            code, power, breaks, coeffs = 0, 1.0, np.zeros(1), np.zeros((1, 4))
+            vertex_ids, start, end, frame, out = idx, np.zeros(0), np.zeros(0), 0.0, np.zeros(
+                (0, 3))
+        else:
+            code, power, breaks, coeffs = easing
+        _refresh_points_kernel(
+            np.ascontiguousarray(points), np.ascontiguousarray(offset), idx, spec.kind,
+            spec.alpha, spec.tension, spec.continuity, spec.bias, spec.start, spec.end,
+            packed, table if use_table else np.zeros((1, 2), np.float32), use_table,
+            timed is not None, vertex_ids, start, end, float(frame), int(code),
+            float(power), breaks, coeffs, out)
+        return
+    refresh(prepare_coefficients(points[idx] + offset, spec), idx, packed, table)
+    if timed is not None:
+        evaluate_timed(packed, idx, vertex_ids, start, end, frame, easing, table, out)
+
+
 @jit
 def _ease(x, code, power, breaks, coeffs):  # pragma: no cover - compiled
     if x <= 0.0:
@@ -292,14 +368,64 @@ def _timed_kernel(coefficients, rows, vertex_ids, start, end, frame, code, power
                 prefetch_row(coefficients[i], m_ahead)
             if use_table:
                 prefetch_row(table, m_ahead)
-        m = rows[r]
-        s = start[m]
-        e = end[m]
-        t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
-        u = _ease(t, code, power, breaks, coeffs)
-        if use_table:
-            u = _inverse(table, m, u)
-        _write_point(coefficients, m, u, out, vertex_ids[m])
+        _timed_row(coefficients, rows[r], vertex_ids, start, end, frame, code, power, breaks,
+                   coeffs, table, use_table, out)
+
+
+@jit
+def _timed_row(coefficients, m, vertex_ids, start, end, frame, code, power, breaks, coeffs,
+               table, use_table, out):  # pragma: no cover - compiled
+    """``out[vertex_ids[m]]`` = curve m at the frame (time, easing, arc length, point)."""
+    s = start[m]
+    e = end[m]
+    t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
+    u = _ease(t, code, power, breaks, coeffs)
+    if use_table:
+        u = _inverse(table, m, u)
+    _write_point(coefficients, m, u, out, vertex_ids[m])
+
+
+_BUILD_SEGMENTS = _segments_kernel(3)
+
+
+@jit
+def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuity, bias,
+                           start_code, end_code, packed, table, use_table, timed, vertex_ids,
+                           start, end, frame, code, power, breaks, coeffs,
+                           out):  # pragma: no cover - compiled
+    n_rows = rows.shape[0]
+    n_points = points.shape[1]
+    n_segments = packed.shape[0]
+    size = max(min(REFRESH_CHUNK, n_rows), 1)
+    scratch = np.empty((size, n_points, 3))
+    prepared = np.empty((size, n_segments, 4, 3))
+    per_segment = max((table.shape[1] - 1) // n_segments, 1)
+    weights = _sample_weights(per_segment)
+    cum = np.empty(table.shape[1])
+    no_u = np.empty((0, 0))
+    no_rows = np.empty(0, np.intp)
+    no_out = np.empty((0, 0, 0))
+    for first in range(0, n_rows, size):
+        count = min(size, n_rows - first)
+        for c in range(count):  # the control points: base rows plus the offset
+            m = rows[first + c]
+            for j in range(n_points):
+                for k in range(3):
+                    scratch[c, j, k] = points[m, j, k] + offset[j, k]
+        _BUILD_SEGMENTS(scratch[:count], no_u, kind, alpha, tension, continuity, bias,
+                        start_code, end_code, 0, no_rows, False, no_out, True,
+                        prepared[:count])
+        for c in range(count):
+            m = rows[first + c]
+            for i in range(n_segments):
+                for q in range(4):
+                    for k in range(3):
+                        packed[i, m, q, k] = prepared[c, i, q, k]
+            if use_table:
+                _table_row(prepared, c, False, weights, cum, table, m)
+            if timed:
+                _timed_row(packed, m, vertex_ids, start, end, frame, code, power, breaks,
+                           coeffs, table, use_table, out)
 
 
 # ---------------------------------------------------------------------------

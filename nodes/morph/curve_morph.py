@@ -41,13 +41,12 @@ import numpy as np
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.geometry import splines
 from nodegraph_morph.geometry.easing import Easing
-from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack, refresh
+from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack, refresh_points
 from nodegraph_morph.geometry.timewindow import WindowIndex, union_rows
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
 from nodegraph_morph.registry import register
-from nodegraph_morph.types import CurveBlock, CurveSet, Mesh, Timing
-from nodes.morph._common import as_slice
+from nodegraph_morph.types import CurveBlock, CurveSet, Mesh, OffsetCurveBlock, Timing
 
 LINEAR = Easing()
 
@@ -55,7 +54,7 @@ LINEAR = Easing()
 class _Block:
     """Evaluation state of one curve block: packed coefficients, tables, rows."""
 
-    __slots__ = ("all_rows", "block", "hi", "lo", "packed", "table")
+    __slots__ = ("all_rows", "block", "hi", "lo", "no_offset", "packed", "spec", "table")
 
     def __init__(self, block: CurveBlock, lo: int, samples: int | None) -> None:
         self.block = block
@@ -63,16 +62,23 @@ class _Block:
         self.hi = lo + block.count
         self.all_rows = np.arange(block.count, dtype=np.int64)
         points = block.rows_points(slice(None))  # an offset block is not kept materialised
-        prepared = splines.prepare(points, block.kind, **dict(block.shape))
+        shape = dict(block.shape)
+        prepared = splines.prepare(points, block.kind, **shape)
+        self.spec = splines.make_spec(block.kind, 1, block.point_count, **shape)
+        self.no_offset = np.full((block.point_count, 3), -0.0)  # x + -0.0 is x, bitwise
         self.packed = pack(prepared.coefficients)
         self.table = None if samples is None else arc_tables(self.packed, samples)
 
-    def refresh(self, local: np.ndarray, samples: int | None) -> None:
-        """Re-prepare curves ``local`` (block rows) from the block's current points."""
+    def refresh(self, local: np.ndarray, samples: int | None, timed: tuple | None) -> None:
+        """Re-prepare curves ``local`` (block rows) from the block's current points and,
+        with ``timed`` (see :func:`refresh_points`), write their positions too."""
         b = self.block
-        prepared = splines.prepare(b.rows_points(as_slice(local)), b.kind, **dict(b.shape))
-        refresh(prepared.coefficients, local, self.packed,
-                self.table if samples is not None else None)
+        if isinstance(b, OffsetCurveBlock):  # read the base rows, add the offset on the fly
+            points, offset = b.base.points, b.offset
+        else:
+            points, offset = b.points, self.no_offset
+        refresh_points(points, offset, local, self.spec, self.packed,
+                       self.table if samples is not None else None, timed)
 
 
 @register
@@ -251,7 +257,8 @@ class CurveMorph(NodeType):
     def _update(self, sets: list[CurveSet], set_changes: list[Changes], source: Mesh,
                 timing: Timing | None, ctx: ComputeContext, samples: int | None) -> None:
         everything = False
-        curve_rows = []
+        curve_rows: list[np.ndarray] = []
+        refreshed: list[tuple[_Block, np.ndarray]] = []
         for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
             a, b = self.set_ranges[i]
             if s.blocks is not self.set_blocks[i]:  # carry this compute's arrays
@@ -270,17 +277,30 @@ class CurveMorph(NodeType):
             for k in np.flatnonzero(np.diff(cuts)).tolist():
                 blk = self.blocks[a + k]
                 local = idx[cuts[k]:cuts[k + 1]] - bounds[k]
-                blk.refresh(local, samples)
+                refreshed.append((blk, local))
                 curve_rows.append(local + blk.lo)
         timing_rows, timing_verts = self._update_windows(timing, ctx)
         frame_rows = self.index.step(ctx.frame)
-        rows = union_rows([*curve_rows, timing_rows, frame_rows], self.vids.size)
+        # refreshed curves are evaluated in the same pass (all live: no duplicate vertices)
+        fused = self.live is None
+        start, end = self.index.start, self.index.end
+        for blk, local in refreshed:
+            timed = ((blk.block.vertex_ids, start[blk.lo:blk.hi], end[blk.lo:blk.hi],
+                      ctx.frame, self.easing_arrays, self.out) if fused else None)
+            blk.refresh(local, samples, timed)
+        n_curves = self.vids.size
+        rows = union_rows([*curve_rows, timing_rows, frame_rows], n_curves)
         if self.live is not None:
             rows = rows[self.live[rows]]
         if everything:  # the source may have moved where no curve is
             uncovered = ~self.attrs["covered"]
             self.out[uncovered] = source.vertices[uncovered]
-        self._evaluate(rows, ctx.frame)
+        if fused and curve_rows:
+            others = union_rows([timing_rows, frame_rows], n_curves)
+            self._evaluate(np.setdiff1d(others, union_rows(curve_rows, n_curves),
+                                        assume_unique=True), ctx.frame)
+        else:
+            self._evaluate(rows, ctx.frame)
         self._wrap(source)
         if everything:
             ctx.set_changes("mesh", Changes.all())

@@ -228,3 +228,42 @@ def test_refresh_writes_the_rows_pack_and_arc_tables_would_on_both_paths():
         assert np.array_equal(packed[:, rows], expected_packed[:, rows])
         assert np.allclose(table[rows], expected_table[rows], atol=1e-6)
         assert not packed[:, 0].any()
+
+
+@pytest.mark.parametrize("kind, shape", [("catmull-rom", {"alpha": 0.5}), ("linear", {}),
+                                         ("kochanek-bartels", {"alpha": 0.0, "tension": 0.3,
+                                                               "bias": -0.2}),
+                                         ("bspline", {})])
+def test_refresh_points_is_prepare_refresh_and_evaluate_in_one_pass_bit_for_bit(kind, shape):
+    from nodegraph_morph.geometry.morph_eval import refresh, refresh_points
+
+    rng = np.random.default_rng(4)
+    pts = _random_curves(300, 11)
+    pts[7] = pts[7, :1]                               # a vertex that does not move
+    offset = np.where(rng.random((pts.shape[1], 3)) < 0.5, -0.0, rng.normal(size=(4, 3)))
+    offset[[0, -1]] = -0.0                            # the ends stay
+    spec = splines.make_spec(kind, 1, pts.shape[1], **shape)
+    packed = pack(splines.prepare(pts, kind, **shape).coefficients)
+    table = arc_tables(packed, 4)
+    rows = np.array([0, 7, 8, 9, 64, 65, 150, 299])   # across chunk boundaries
+    start, end = rng.uniform(0, 5, 300), rng.uniform(6, 12, 300)
+    easing = Easing("smoothstep").kernel_arrays()
+    expected = [packed.copy(), table.copy(), np.zeros((300, 3))]
+    refresh(splines.prepare(pts[rows] + offset, kind, **shape).coefficients, rows,
+            expected[0], expected[1])
+    evaluate_timed(expected[0], rows, np.arange(300), start, end, 7.5, easing, expected[1],
+                   expected[2])
+    for disabled in (False, True):
+        got = [packed.copy(), table.copy(), np.zeros((300, 3))]
+        timed = (np.arange(300), start, end, 7.5, easing, got[2])
+        if disabled:
+            with numba_disabled():
+                refresh_points(pts, offset, rows, spec, got[0], got[1], timed)
+        else:
+            refresh_points(pts, offset, rows, spec, got[0], got[1], timed)
+        assert np.array_equal(got[0], expected[0])
+        assert np.array_equal(got[1], expected[1]) if not disabled else np.allclose(
+            got[1], expected[1], atol=1e-6)
+        np.testing.assert_allclose(got[2], expected[2], rtol=0, atol=0 if not disabled else 1e-9)
+    untouched = np.setdiff1d(np.arange(300), rows)
+    assert np.array_equal(got[0][:, untouched], packed[:, untouched])
