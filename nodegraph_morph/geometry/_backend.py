@@ -105,7 +105,7 @@ def jitable(function: F) -> F:
     return register_jitable(function)
 
 
-def _make_prefetch_row() -> Callable[[Any, int], None]:
+def _make_prefetch_row() -> tuple[Callable[[Any, int], None], Callable[[Any, int, int], None]]:
     """``prefetch_row(array, row)`` for compiled kernels (a no-op in Python).
 
     Asks the CPU to start loading every cache line of ``array[row]`` (a
@@ -120,7 +120,10 @@ def _make_prefetch_row() -> Callable[[Any, int], None]:
         def prefetch_row(array: Any, row: int) -> None:
             return None
 
-        return prefetch_row
+        def prefetch_bytes(array: Any, start: int, length: int) -> None:
+            return None
+
+        return prefetch_row, prefetch_bytes
     from llvmlite import ir
     from numba import types
     from numba.extending import intrinsic
@@ -141,17 +144,22 @@ def _make_prefetch_row() -> Callable[[Any, int], None]:
         return types.void(array, types.intp), codegen
 
     @_numba.njit(inline="always", cache=True)
+    def prefetch_bytes(array: Any, start: int, length: int) -> None:  # pragma: no cover
+        for offset in range(start, start + length, 64):
+            _prefetch_byte(array, offset)
+        _prefetch_byte(array, start + length - 1)
+
+    @_numba.njit(inline="always", cache=True)
     def prefetch_row(array: Any, row: int) -> None:  # pragma: no cover - compiled
         stride = array.strides[0]
-        start = row * stride
-        for offset in range(start, start + stride, 64):
-            _prefetch_byte(array, offset)
-        _prefetch_byte(array, start + stride - 1)
+        prefetch_bytes(array, row * stride, stride)
 
-    return prefetch_row
+    return prefetch_row, prefetch_bytes
 
 
-prefetch_row = _make_prefetch_row()
+prefetch_row, prefetch_bytes = _make_prefetch_row()
+"""``prefetch_bytes(array, start, length)``: the same for bytes ``start`` to ``start +
+length - 1`` of the array's buffer (e.g. one row of a segment-major table: no view)."""
 
 PREFETCH_AHEAD = 16
 """Rows ahead that the compiled lookups prefetch (8 to 32 measure the same)."""

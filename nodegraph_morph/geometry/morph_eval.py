@@ -43,6 +43,7 @@ from nodegraph_morph.geometry._backend import (
     PREFETCH_MIN_BYTES,
     jit,
     numba_enabled,
+    prefetch_bytes,
     prefetch_row,
 )
 from nodegraph_morph.geometry._hermite import (
@@ -359,30 +360,24 @@ def _inverse(table, m, sigma):  # pragma: no cover - compiled
 def _timed_kernel(coefficients, rows, vertex_ids, start, end, frame, code, power, breaks,
                   coeffs, table, use_table, out):  # pragma: no cover - compiled
     n_rows = rows.shape[0]
-    prefetching = n_rows * 64 * coefficients.shape[0] >= PREFETCH_MIN_BYTES
+    # constant speed reads a table row and a segment per curve: prefetch both, at scale
+    prefetching = use_table and n_rows * 64 * coefficients.shape[0] >= PREFETCH_MIN_BYTES
     for r in range(n_rows):
         ahead = r + PREFETCH_AHEAD
         if prefetching and ahead < n_rows:
             m_ahead = rows[ahead]
-            for i in range(coefficients.shape[0]):
-                prefetch_row(coefficients[i], m_ahead)
-            if use_table:
-                prefetch_row(table, m_ahead)
-        _timed_row(coefficients, rows[r], vertex_ids, start, end, frame, code, power, breaks,
-                   coeffs, table, use_table, out)
-
-
-@jit
-def _timed_row(coefficients, m, vertex_ids, start, end, frame, code, power, breaks, coeffs,
-               table, use_table, out):  # pragma: no cover - compiled
-    """``out[vertex_ids[m]]`` = curve m at the frame (time, easing, arc length, point)."""
-    s = start[m]
-    e = end[m]
-    t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
-    u = _ease(t, code, power, breaks, coeffs)
-    if use_table:
-        u = _inverse(table, m, u)
-    _write_point(coefficients, m, u, out, vertex_ids[m])
+            for i in range(coefficients.shape[0]):  # byte offsets: a view per row is dear
+                prefetch_bytes(coefficients, i * coefficients.strides[0]
+                               + m_ahead * coefficients.strides[1], coefficients.strides[1])
+            prefetch_row(table, m_ahead)
+        m = rows[r]
+        s = start[m]
+        e = end[m]
+        t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
+        u = _ease(t, code, power, breaks, coeffs)
+        if use_table:
+            u = _inverse(table, m, u)
+        _write_point(coefficients, m, u, out, vertex_ids[m])
 
 
 _BUILD_SEGMENTS = _segments_kernel(3)
@@ -423,9 +418,14 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
                         packed[i, m, q, k] = prepared[c, i, q, k]
             if use_table:
                 _table_row(prepared, c, False, weights, cum, table, m)
-            if timed:
-                _timed_row(packed, m, vertex_ids, start, end, frame, code, power, breaks,
-                           coeffs, table, use_table, out)
+            if timed:  # as _timed_kernel (written out: a helper taking arrays is dear)
+                s = start[m]
+                e = end[m]
+                t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
+                u = _ease(t, code, power, breaks, coeffs)
+                if use_table:
+                    u = _inverse(table, m, u)
+                _write_point(packed, m, u, out, vertex_ids[m])
 
 
 # ---------------------------------------------------------------------------
