@@ -299,8 +299,25 @@ class CurveSet:
         return np.concatenate([[0], np.cumsum([b.count for b in self.blocks])]).astype(np.int64)
 
     def signature(self) -> tuple[Any, ...]:
-        """Block structure (not point values); equal signatures mean rows line up."""
-        return (self.vertex_count, tuple(b.signature for b in self.blocks))
+        """Block structure (not point values); equal signatures mean rows line up.
+
+        Computed once per curve set (blocks never change structure).
+        """
+        known = self.__dict__.get("_signature")
+        if known is None:
+            known = (self.vertex_count, tuple(b.signature for b in self.blocks))
+            self.__dict__["_signature"] = known
+        return known
+
+    def keep_signature(self, previous: CurveSet | None) -> CurveSet:
+        """Take over ``previous``'s signature when it holds the same blocks tuple (a producer
+        that reuses its blocks calls this, so consumers do not walk the blocks again)."""
+        if (previous is not None and previous.blocks is self.blocks
+                and previous.vertex_count == self.vertex_count):
+            known = previous.__dict__.get("_signature")
+            if known is not None:
+                self.__dict__["_signature"] = known
+        return self
 
     def copy(self) -> CurveSet:
         """A deep copy of the point arrays (vertex ids and the source mesh are shared)."""

@@ -297,8 +297,9 @@ class CurveMorph(NodeType):
             self.out[uncovered] = source.vertices[uncovered]
         if fused and curve_rows:
             others = union_rows([timing_rows, frame_rows], n_curves)
-            self._evaluate(np.setdiff1d(others, union_rows(curve_rows, n_curves),
-                                        assume_unique=True), ctx.frame)
+            if others.size:
+                self._evaluate(np.setdiff1d(others, union_rows(curve_rows, n_curves),
+                                            assume_unique=True), ctx.frame)
         else:
             self._evaluate(rows, ctx.frame)
         self._wrap(source)

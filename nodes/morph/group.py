@@ -89,9 +89,16 @@ class Group(NodeType):
         p = ctx.params
         self._check_members(members)
         mode = p["mode"]
-        n_ctrl = self._control_count(members, mode, p["points"])
+        member_signatures = tuple(m.signature() for m in members)
+        key = (member_signatures, mode, p["points"])
+        known = getattr(self, "control_count", None)
+        if known is not None and known[0] == key:
+            n_ctrl = known[1]  # the same blocks: the same point count
+        else:
+            n_ctrl = self._control_count(members, mode, p["points"])
+            self.control_count = (key, n_ctrl)
         edit = self._offsets(p["edit"], n_ctrl)
-        signature = (tuple(m.signature() for m in members), n_ctrl)
+        signature = (member_signatures, n_ctrl)
         full = (ctx.full or getattr(self, "signature", None) != signature
                 or changed(ctx, STRUCTURE_PARAMS)
                 or self._ids_moved(members, member_changes))
@@ -334,7 +341,10 @@ class Group(NodeType):
         controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)
         source = next((m.source for m in members if m.source is not None), None)
         vertex_count = members[0].vertex_count if members else 0
-        return CurveSet(blocks, controls, vertex_count, source)
+        out = CurveSet(blocks, controls, vertex_count, source).keep_signature(
+            getattr(self, "out_set", None))
+        self.out_set = out
+        return out
 
 
 def _weighted_centroid(sums: np.ndarray, counts: np.ndarray, weighting: str) -> np.ndarray:
