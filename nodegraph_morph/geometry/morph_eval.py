@@ -47,12 +47,18 @@ from nodegraph_morph.geometry._backend import (
     prefetch_row,
 )
 from nodegraph_morph.geometry._hermite import (
+    KIND_HERMITE,
+    KNOT_EPSILON,
+    MIN_CHORD,
     CurveSpec,
+    _compact_index,
     _segments_kernel,
     basis,
+    knot_interval,
     locate,
     prepare_coefficients,
     segment_count,
+    segment_weights,
 )
 from nodegraph_morph.geometry.easing import ease_array
 
@@ -384,6 +390,93 @@ _BUILD_SEGMENTS = _segments_kernel(3)
 
 
 @jit
+def _hermite_chunk(pts, knots, total, segs, count, alpha, tension, continuity, bias, start_code,
+                   end_code):  # pragma: no cover - compiled
+    """Hermite segments of ``count`` curves held across the last axis (vectorised).
+
+    ``pts`` (n, 3, C) control points, ``segs`` (segments, 4, 3, C) the result (p0, m0,
+    p1, m1), ``knots`` (n, C) and ``total`` (C,) scratch. The arithmetic is that of the
+    general kernel (``_hermite._segments_kernel``) for the interpolating kinds, in
+    the same order, so the coefficients are the same bits; the loops over curves
+    are innermost, which lets the compiler use vector square roots and divisions.
+    """
+    n_points = pts.shape[0]
+    last = n_points - 1
+    non_uniform = alpha != 0.0
+    for c in range(count):
+        total[c] = 0.0
+        knots[last, c] = 1.0
+    for j in range(last):
+        for c in range(count):
+            squared = 0.0
+            for k in range(3):
+                diff = pts[j + 1, k, c] - pts[j, k, c]
+                squared += diff * diff
+            length = np.sqrt(squared)
+            knots[j, c] = length
+            total[c] += length
+    for j in range(last):
+        for c in range(count):
+            if non_uniform:
+                floor = max(KNOT_EPSILON * total[c], MIN_CHORD)
+                knots[j, c] = knot_interval(knots[j, c], floor, alpha)
+            else:
+                knots[j, c] = 1.0
+    for i in range(last):
+        start_tcb = (tension[0, _compact_index(i, tension.shape[1])],
+                     continuity[0, _compact_index(i, continuity.shape[1])],
+                     bias[0, _compact_index(i, bias.shape[1])])
+        end_tcb = (tension[0, _compact_index(i + 1, tension.shape[1])],
+                   continuity[0, _compact_index(i + 1, continuity.shape[1])],
+                   bias[0, _compact_index(i + 1, bias.shape[1])])
+        previous = max(i - 1, 0)
+        for c in range(count):
+            a0, b0, e0, f1, c1, d1 = segment_weights(
+                i, n_points, knots[previous, c], knots[i, c], knots[i + 1, c], start_tcb, end_tcb,
+                start_code, end_code)
+            for k in range(3):
+                p0 = pts[i, k, c]
+                p1 = pts[i + 1, k, c]
+                chord_cur = p1 - p0
+                chord_prev = p0 - pts[i - 1, k, c] if i > 0 else 0.0
+                chord_next = pts[i + 2, k, c] - p1 if i + 1 < last else 0.0
+                segs[i, 0, k, c] = p0
+                segs[i, 1, k, c] = (a0 * chord_prev + b0 * chord_cur) + e0 * chord_next
+                segs[i, 2, k, c] = p1
+                segs[i, 3, k, c] = (f1 * chord_prev + c1 * chord_cur) + d1 * chord_next
+
+
+@jit
+def _table_chunk(segs, weights, lengths, count):  # pragma: no cover - compiled
+    """Normalised arc-length rows ``lengths`` (samples, C) of the chunk's curves ``segs``, with
+    the arithmetic of :func:`_table_row` (same bits), vectorised over the curves."""
+    n_segments = segs.shape[0]
+    per_segment = weights.shape[1]
+    last = n_segments * per_segment
+    step = 1.0 / last
+    for c in range(count):
+        lengths[0, c] = 0.0
+    for i in range(n_segments):
+        for q in range(per_segment):
+            wc, w0, w1 = weights[0, q], weights[1, q], weights[2, q]
+            j = i * per_segment + q + 1
+            for c in range(count):
+                dx = ((wc * (segs[i, 2, 0, c] - segs[i, 0, 0, c]) + w0 * segs[i, 1, 0, c])
+                      + w1 * segs[i, 3, 0, c]) * n_segments
+                dy = ((wc * (segs[i, 2, 1, c] - segs[i, 0, 1, c]) + w0 * segs[i, 1, 1, c])
+                      + w1 * segs[i, 3, 1, c]) * n_segments
+                dz = ((wc * (segs[i, 2, 2, c] - segs[i, 0, 2, c]) + w0 * segs[i, 1, 2, c])
+                      + w1 * segs[i, 3, 2, c]) * n_segments
+                lengths[j, c] = lengths[j - 1, c] + step * np.sqrt((dx * dx + dy * dy) + dz * dz)
+    for c in range(count):
+        total = lengths[last, c]
+        scale = 1.0 / total if total > 0.0 else 0.0
+        for j in range(1, last):
+            lengths[j, c] = lengths[j, c] * scale if total > 0.0 else j / last
+        lengths[last, c] = 1.0
+
+
+@jit
 def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuity, bias,
                            start_code, end_code, packed, table, use_table, timed, vertex_ids,
                            start, end, frame, code, power, breaks, coeffs,
@@ -400,24 +493,42 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
     no_u = np.empty((0, 0))
     no_rows = np.empty(0, np.intp)
     no_out = np.empty((0, 0, 0))
+    hermite = kind == KIND_HERMITE  # the interpolating kinds: vectorised over the chunk
+    pts = np.empty((n_points, 3, size))
+    segs = np.empty((n_segments, 4, 3, size))
+    knots = np.empty((n_points, size))
+    lengths = np.empty((table.shape[1], size))
     for first in range(0, n_rows, size):
         count = min(size, n_rows - first)
         for c in range(count):  # the control points: base rows plus the offset
             m = rows[first + c]
             for j in range(n_points):
                 for k in range(3):
-                    scratch[c, j, k] = points[m, j, k] + offset[j, k]
-        _BUILD_SEGMENTS(scratch[:count], no_u, kind, alpha, tension, continuity, bias,
-                        start_code, end_code, 0, no_rows, False, no_out, True,
-                        prepared[:count])
+                    if hermite:
+                        pts[j, k, c] = points[m, j, k] + offset[j, k]
+                    else:
+                        scratch[c, j, k] = points[m, j, k] + offset[j, k]
+        if hermite:
+            _hermite_chunk(pts, knots, lengths[0], segs, count, alpha, tension, continuity, bias,
+                           start_code, end_code)
+            if use_table:
+                _table_chunk(segs, weights, lengths, count)
+        else:
+            _BUILD_SEGMENTS(scratch[:count], no_u, kind, alpha, tension, continuity, bias,
+                            start_code, end_code, 0, no_rows, False, no_out, True,
+                            prepared[:count])
         for c in range(count):
             m = rows[first + c]
             for i in range(n_segments):
                 for q in range(4):
                     for k in range(3):
-                        packed[i, m, q, k] = prepared[c, i, q, k]
+                        packed[i, m, q, k] = segs[i, q, k, c] if hermite else prepared[c, i, q, k]
             if use_table:
-                _table_row(prepared, c, False, weights, cum, table, m)
+                if hermite:
+                    for j in range(table.shape[1]):
+                        table[m, j] = lengths[j, c]
+                else:
+                    _table_row(prepared, c, False, weights, cum, table, m)
             if timed:  # as _timed_kernel (written out: a helper taking arrays is dear)
                 s = start[m]
                 e = end[m]

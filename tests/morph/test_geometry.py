@@ -233,6 +233,8 @@ def test_refresh_writes_the_rows_pack_and_arc_tables_would_on_both_paths():
 @pytest.mark.parametrize("kind, shape", [("catmull-rom", {"alpha": 0.5}), ("linear", {}),
                                          ("kochanek-bartels", {"alpha": 0.0, "tension": 0.3,
                                                                "bias": -0.2}),
+                                         ("cardinal", {"alpha": 1.0, "tension": 0.4,
+                                                       "end": "phantom"}),
                                          ("bspline", {})])
 def test_refresh_points_is_prepare_refresh_and_evaluate_in_one_pass_bit_for_bit(kind, shape):
     from nodegraph_morph.geometry.morph_eval import refresh, refresh_points
@@ -267,3 +269,19 @@ def test_refresh_points_is_prepare_refresh_and_evaluate_in_one_pass_bit_for_bit(
         np.testing.assert_allclose(got[2], expected[2], rtol=0, atol=0 if not disabled else 1e-9)
     untouched = np.setdiff1d(np.arange(300), rows)
     assert np.array_equal(got[0][:, untouched], packed[:, untouched])
+
+
+@pytest.mark.parametrize("n_points", [2, 3, 6])
+def test_refresh_points_matches_prepare_for_any_point_count(n_points):
+    from nodegraph_morph.geometry.morph_eval import refresh_points
+
+    rng = np.random.default_rng(n_points)
+    pts = np.cumsum(rng.normal(size=(130, n_points, 3)), axis=1)
+    offset = np.full((n_points, 3), -0.0)
+    spec = splines.make_spec("catmull-rom", 1, n_points, alpha=0.5)
+    expected = pack(splines.prepare(pts, "catmull-rom", alpha=0.5).coefficients)
+    packed = np.zeros_like(expected)
+    table = np.zeros((130, expected.shape[0] * 4 + 1), np.float32)
+    refresh_points(pts, offset, np.arange(130), spec, packed, table)
+    assert np.array_equal(packed, expected)
+    assert np.array_equal(table, arc_tables(expected, 4))
