@@ -501,6 +501,15 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
     for first in range(0, n_rows, size):
         count = min(size, n_rows - first)
         for c in range(count):  # the control points: base rows plus the offset
+            ahead = first + size + c  # and the rows of the next chunk on their way in
+            if ahead < n_rows:
+                m_ahead = rows[ahead]
+                prefetch_row(points, m_ahead)
+                for i in range(n_segments):
+                    prefetch_bytes(packed, i * packed.strides[0] + m_ahead * packed.strides[1],
+                                   packed.strides[1])
+                if use_table:
+                    prefetch_row(table, m_ahead)
             m = rows[first + c]
             for j in range(n_points):
                 for k in range(3):
