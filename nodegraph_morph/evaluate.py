@@ -112,6 +112,7 @@ class Evaluator:
         self._needs_full: set[str] = set()
         self._pending: dict[Link, Changes] = {}
         self._last_params: dict[str, dict[str, Any]] = {}
+        self._last_params_object: dict[str, Any] = {}  # the (immutable) params last computed
         self._last_frame: dict[str, float] = {}
         self.errors: dict[str, str] = {}
         self.warnings: dict[str, list[str]] = {}
@@ -123,7 +124,8 @@ class Evaluator:
         self._needs_full.add(node_id)
 
     def node_removed(self, node_id: str) -> None:
-        stores = (self._outputs, self._last_params, self._last_frame, self.errors, self.warnings)
+        stores = (self._outputs, self._last_params, self._last_params_object, self._last_frame,
+                  self.errors, self.warnings)
         for store in stores:
             store.pop(node_id, None)
         self._dirty.discard(node_id)
@@ -234,6 +236,8 @@ class Evaluator:
         params = node.params
         if previous is None:
             changed = frozenset(params)
+        elif self._last_params_object.get(node_id) is params:  # not set since: none changed
+            changed = frozenset()
         else:
             changed = frozenset(
                 k for k in params if k not in previous or not values_equal(params[k], previous[k])
@@ -282,6 +286,7 @@ class Evaluator:
         for link in graph.links_into_node(node_id):
             self._pending[link] = Changes.none()
         self._last_params[node_id] = dict(params)
+        self._last_params_object[node_id] = params
         self._last_frame[node_id] = self.frame
         self._dirty.discard(node_id)
         self._needs_full.discard(node_id)

@@ -309,7 +309,10 @@ class CurveMorph(NodeType):
             if rows.size == self.live_rows.size and not timing_verts.size:
                 moved = self.covered_ids  # every live curve: every covered vertex
             else:
-                moved = union_rows([np.sort(self.vids[rows]), timing_verts], self.owner.size)
+                verts = self.vids[rows]
+                if verts.size > 1 and not bool(np.all(verts[1:] > verts[:-1])):
+                    verts = np.sort(verts)  # (blocks of one source are usually in order)
+                moved = union_rows([verts, timing_verts], self.owner.size)
             if moved.size == self.owner.size:
                 ctx.set_changes("mesh", Changes.all())
             else:
