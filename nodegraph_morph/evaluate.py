@@ -198,9 +198,10 @@ class Evaluator:
         target_node = graph.node(target)
         stats = EvalStats(target=target_node.name, frame=self.frame)
         t_start = time.perf_counter()
+        dirty, outputs = self._dirty, self._outputs
         try:
             for node_id in graph.upstream_order(target_node.id):
-                if self.is_dirty(node_id):
+                if node_id in dirty or node_id not in outputs:  # is_dirty, inlined
                     self._compute(node_id, stats)
         finally:
             stats.total_ms = (time.perf_counter() - t_start) * 1e3
