@@ -310,13 +310,15 @@ class CurveSet:
         return known
 
     def keep_signature(self, previous: CurveSet | None) -> CurveSet:
-        """Take over ``previous``'s signature when it holds the same blocks tuple (a producer
-        that reuses its blocks calls this, so consumers do not walk the blocks again)."""
+        """Take over ``previous``'s signature and row offsets when it holds the same blocks
+        tuple (a producer that reuses its blocks calls this, so consumers do not walk the
+        blocks again)."""
         if (previous is not None and previous.blocks is self.blocks
                 and previous.vertex_count == self.vertex_count):
-            known = previous.__dict__.get("_signature")
-            if known is not None:
-                self.__dict__["_signature"] = known
+            for name in ("_signature", "offsets"):
+                known = previous.__dict__.get(name)
+                if known is not None:
+                    self.__dict__[name] = known
         return self
 
     def copy(self) -> CurveSet:

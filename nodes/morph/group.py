@@ -105,7 +105,8 @@ class Group(NodeType):
         if full:
             self._allocate(members, signature, mode)
         member_rows = self._member_rows(members, member_changes, full)
-        rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p, full)
+        rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p,
+                                             full or changed(ctx, ("centroid",)))
         edit_changed = full or changed(ctx, ("edit",))
         all_rows = edit_changed or (mode == "space" and rest_changed)
         if all_rows:
@@ -160,12 +161,13 @@ class Group(NodeType):
         old = getattr(self, "out_blocks", None)
         if not old:
             return False
-        blocks = iter(old)
+        first = 0
         for member, change in zip(members, changes, strict=True):
-            for block in member.blocks:
-                mine = next(blocks)
-                if change.is_all and not np.array_equal(block.vertex_ids, mine.vertex_ids):
-                    return True
+            if change.is_all:
+                for b, block in enumerate(member.blocks):
+                    if not np.array_equal(block.vertex_ids, old[first + b].vertex_ids):
+                        return True
+            first += len(member.blocks)
         return False
 
     # -- bookkeeping ---------------------------------------------------------------
@@ -229,9 +231,13 @@ class Group(NodeType):
         return total
 
     def _update_centroid(self, members: list[CurveSet], rows: list[np.ndarray], mode: str,
-                         n_ctrl: int, p: Any, full: bool) -> bool:
+                         n_ctrl: int, p: Any, reweigh: bool) -> bool:
+        """Update the rest control curve; ``reweigh``: the sums or weighting may all have
+        changed (a full compute, or param ``centroid``). Returns whether it moved."""
+        if not reweigh and self.rest is not None and not any(r.size for r in rows):
+            return False  # no member row changed: neither did the centroid
         for i, member in enumerate(members):
-            if full or self.sums[i] is None:
+            if self.sums[i] is None:  # (after a full compute, every one)
                 self.sums[i] = self._member_sum(i, member, None, mode, n_ctrl)
             elif rows[i].size:
                 self.sums[i] = self._member_sum(i, member, rows[i], mode, n_ctrl)
@@ -324,18 +330,26 @@ class Group(NodeType):
                 for i, member in enumerate(members) for b, block in enumerate(member.blocks))
         blocks = self.out_blocks
         controls: dict[str, ControlCurve] = {}
-        wrapped = getattr(self, "wrapped", {})
-        fresh: dict[int, tuple[ControlCurve, ControlCurve]] = {}
-        for member in members:
-            for gid, ctrl in member.controls.items():
-                hit = wrapped.get(id(ctrl))
-                if hit is None or hit[0] is not ctrl:  # control curves are immutable values
-                    hit = (ctrl, ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
-                                              (*ctrl.parent_path, node_id), ctrl.mode,
-                                              ctrl.kind, ctrl.curve_count))
-                fresh[id(ctrl)] = hit
-                controls[gid] = hit[1]
-        self.wrapped = fresh
+        by_member = getattr(self, "wrapped_by_member", {})
+        fresh: dict[int, tuple[Any, dict[str, ControlCurve]]] = {}
+        for i, member in enumerate(members):
+            # the member's control curves with this group on their path; the member's
+            # unchanged ones (control curves are immutable values) keep their wrapping
+            old_controls, old_part = by_member.get(i, ({}, {}))
+            if old_controls is member.controls:
+                part = old_part
+            else:
+                part = {}
+                for gid, ctrl in member.controls.items():
+                    if old_controls.get(gid) is ctrl:
+                        part[gid] = old_part[gid]
+                    else:
+                        part[gid] = ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
+                                                 (*ctrl.parent_path, node_id), ctrl.mode,
+                                                 ctrl.kind, ctrl.curve_count)
+            fresh[i] = (member.controls, part)
+            controls.update(part)
+        self.wrapped_by_member = fresh
         rest = self.rest.copy()
         total = sum(m.count for m in members)
         controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)
