@@ -309,11 +309,13 @@ class CurveSet:
             self.__dict__["_signature"] = known
         return known
 
-    def keep_signature(self, previous: CurveSet | None) -> CurveSet:
+    def keep_signature(self, previous: CurveSet | None, same_structure: bool = False
+                       ) -> CurveSet:
         """Take over ``previous``'s signature and row offsets when it holds the same blocks
-        tuple (a producer that reuses its blocks calls this, so consumers do not walk the
-        blocks again)."""
-        if (previous is not None and previous.blocks is self.blocks
+        tuple, or when the producer vouches that its blocks have the same structure
+        (``same_structure``: only point values changed), so consumers do not walk the
+        blocks again."""
+        if (previous is not None and (same_structure or previous.blocks is self.blocks)
                 and previous.vertex_count == self.vertex_count):
             for name in ("_signature", "offsets"):
                 known = previous.__dict__.get(name)

@@ -115,7 +115,7 @@ class Group(NodeType):
         if mode == "space":  # every compute: a warning lasts as long as its cause
             self._check_up(ctx, p["up"])
         self._apply(members, member_rows, mode, p, all_rows, ctx.node_id)
-        out = self._output(members, ctx.node_id, mode, p["kind"])
+        out = self._output(members, ctx.node_id, mode, p["kind"], full)
         if all_rows:
             ctx.set_changes("curves", Changes.all())
             ctx.report_rows(out.count)
@@ -319,7 +319,8 @@ class Group(NodeType):
         return res
 
     # -- output --------------------------------------------------------------------
-    def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str) -> CurveSet:
+    def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str,
+                full: bool) -> CurveSet:
         if mode == "direct":
             if self.blocks_changed:  # a new tuple tells consumers that blocks changed
                 self.out_blocks = tuple(block for row in self.offset_blocks for block in row)
@@ -355,8 +356,9 @@ class Group(NodeType):
         controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)
         source = next((m.source for m in members if m.source is not None), None)
         vertex_count = members[0].vertex_count if members else 0
+        # not a full compute: the same members' structure, so the same blocks' structure
         out = CurveSet(blocks, controls, vertex_count, source).keep_signature(
-            getattr(self, "out_set", None))
+            getattr(self, "out_set", None), same_structure=not full)
         self.out_set = out
         return out
 
