@@ -3,7 +3,7 @@
 Run under a display (Xvfb with Mesa is fine)::
 
     xvfb-run -a -s "-screen 0 1600x1200x24" env QT_QPA_PLATFORM=xcb \\
-        /work/venv/bin/python -m bench editor
+        .venv/bin/python -m bench editor
 
 Each scrubbed frame goes the editor's whole way: the timeline asks the worker
 thread for the frame, the engine evaluates it incrementally, the worker copies

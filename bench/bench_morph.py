@@ -1,7 +1,7 @@
 """Curve-controlled morph benchmarks (issue 4), on a synthetic grid built here.
 
-    /work/venv/bin/python -m bench morph            # 1M vertices (about a minute)
-    /work/venv/bin/python -m bench morph --quick    # 100k vertices
+    .venv/bin/python -m bench morph            # 1M vertices (about a minute)
+    .venv/bin/python -m bench morph --quick    # 100k vertices
 
 The grid (source) is bent about a hinge line (target); every vertex gets a K = 2
 centripetal Catmull-Rom curve with an arc profile, evaluated at constant speed

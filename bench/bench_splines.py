@@ -1,7 +1,7 @@
 """Batched curve math benchmarks (issue 3).
 
-    /work/venv/bin/python -m bench splines            # 1M curves
-    /work/venv/bin/python -m bench splines --quick    # 100k curves
+    .venv/bin/python -m bench splines            # 1M curves
+    .venv/bin/python -m bench splines --quick    # 100k curves
 
 1M Catmull-Rom curves with 2 intermediate control points (4 points each),
 one parameter per curve. Every figure is measured alternately with its
