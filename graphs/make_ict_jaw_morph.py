@@ -1,6 +1,6 @@
 """Build ``graphs/ict_jaw_morph.json``: ICT neutral head -> jawOpen along arcing curves.
 
-    /work/venv/bin/python graphs/make_ict_jaw_morph.py
+    .venv/bin/python graphs/make_ict_jaw_morph.py
 
 The graph (meshes: ICT Face Model, MIT, shipped in ``data/meshes``):
 
