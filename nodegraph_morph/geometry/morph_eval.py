@@ -497,6 +497,7 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
     pts = np.empty((n_points, 3, size))
     segs = np.empty((n_segments, 4, 3, size))
     knots = np.empty((n_points, size))
+    totals = np.empty(size)
     lengths = np.empty((table.shape[1], size))
     for first in range(0, n_rows, size):
         count = min(size, n_rows - first)
@@ -518,7 +519,7 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
                     else:
                         scratch[c, j, k] = points[m, j, k] + offset[j, k]
         if hermite:
-            _hermite_chunk(pts, knots, lengths[0], segs, count, alpha, tension, continuity, bias,
+            _hermite_chunk(pts, knots, totals, segs, count, alpha, tension, continuity, bias,
                            start_code, end_code)
             if use_table:
                 _table_chunk(segs, weights, lengths, count)
