@@ -142,7 +142,7 @@ class CurveMorph(NodeType):
     def _ids_moved(self, sets: list[CurveSet], changes: list[Changes]) -> bool:
         """A producer reported all rows: check whether its curves now move other vertices."""
         for s, c, ids in zip(sets, changes, getattr(self, "set_ids", []), strict=False):
-            if c.is_all and any(not np.array_equal(b.vertex_ids, old)
+            if c.is_all and any(b.vertex_ids is not old and not np.array_equal(b.vertex_ids, old)
                                 for b, old in zip(s.blocks, ids, strict=True)):
                 return True
         return False

@@ -165,7 +165,9 @@ class Group(NodeType):
         for member, change in zip(members, changes, strict=True):
             if change.is_all:
                 for b, block in enumerate(member.blocks):
-                    if not np.array_equal(block.vertex_ids, old[first + b].vertex_ids):
+                    mine = old[first + b].vertex_ids
+                    if block.vertex_ids is not mine and not np.array_equal(block.vertex_ids,
+                                                                           mine):
                         return True
             first += len(member.blocks)
         return False
@@ -289,8 +291,11 @@ class Group(NodeType):
         # points and unedited coordinates pass through unchanged.
         offset = np.where(self.edit == 0.0, -0.0, self.edit)
         self.blocks_changed = all_rows or self.out_blocks is None
+        seen = getattr(self, "member_blocks", None) if not all_rows else None
         for i, member in enumerate(members):
             local = rows[i]
+            if not local.size and seen is not None and seen[i] is member.blocks:
+                continue  # the same block objects, no row changed: the same wrapping
             cuts = np.searchsorted(local, member.offsets) if local.size else None
             wrapped = self.wrapped_blocks[i]
             for b, block in enumerate(member.blocks):
@@ -300,6 +305,7 @@ class Group(NodeType):
                     self.offset_blocks[i][b] = OffsetCurveBlock(
                         block, offset, (*block.group_path, node_id))
                     self.blocks_changed = True
+        self.member_blocks = [m.blocks for m in members]
 
     def _space(self, src: np.ndarray, edited: np.ndarray, p: Any) -> np.ndarray:
         n = src.shape[1]
