@@ -20,8 +20,6 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
-
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.errors import NodeComputeError, NodegraphError
 from nodegraph_morph.node import ComputeContext
@@ -175,7 +173,7 @@ class Evaluator:
 
     def _mark_downstream(self, node_id: str) -> None:
         self._dirty.add(node_id)
-        self._dirty.update(nx.descendants(self._graph.dag, node_id))
+        self._dirty.update(self._graph.downstream_ids(node_id))
 
     def is_dirty(self, node_id: str) -> bool:
         return node_id in self._dirty or node_id not in self._outputs

@@ -129,6 +129,8 @@ class Graph:
         self._out_cache: dict[str, list[Link]] | None = None  # links by source
         self._upstream_cache: dict[str, list[str]] = {}
         self._upstream_of: list[str] | None = None  # the order _upstream_cache was built on
+        self._downstream_cache: dict[str, frozenset[str]] = {}
+        self._downstream_of: list[str] | None = None
         self._evaluator = Evaluator(self)
 
     # -- lookup ------------------------------------------------------------------------
@@ -210,6 +212,17 @@ class Graph:
                 nx.lexicographical_topological_sort(self.dag, key=lambda n: order[n])
             )
         return self._topo_cache
+
+    def downstream_ids(self, node_id: str) -> frozenset[str]:
+        """Ids of every node downstream of the node ``node_id`` (cached per topology)."""
+        order = self.topological_order()
+        if self._downstream_of is not order:
+            self._downstream_cache, self._downstream_of = {}, order
+        cached = self._downstream_cache.get(node_id)
+        if cached is None:
+            cached = frozenset(nx.descendants(self.dag, node_id))
+            self._downstream_cache[node_id] = cached
+        return cached
 
     def upstream_order(self, node: NodeRef) -> list[str]:
         """Ids of ``node`` and its ancestors in topological order (cached per topology)."""
