@@ -196,11 +196,13 @@ class Evaluator:
         target_node = graph.node(target)
         stats = EvalStats(target=target_node.name, frame=self.frame)
         t_start = time.perf_counter()
-        dirty, outputs = self._dirty, self._outputs
+        index = graph.upstream_index(target_node.id)
+        # the dirty ones (is_dirty), found with set operations, in upstream order
+        todo = sorted((self._dirty & index.keys()) | (index.keys() - self._outputs.keys()),
+                      key=index.__getitem__)
         try:
-            for node_id in graph.upstream_order(target_node.id):
-                if node_id in dirty or node_id not in outputs:  # is_dirty, inlined
-                    self._compute(node_id, stats)
+            for node_id in todo:
+                self._compute(node_id, stats)
         finally:
             stats.total_ms = (time.perf_counter() - t_start) * 1e3
             self.last_stats = stats

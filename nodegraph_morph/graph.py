@@ -127,7 +127,7 @@ class Graph:
         self._topo_cache: list[str] | None = None
         self._into_cache: dict[str, list[Link]] | None = None  # links by destination
         self._out_cache: dict[str, list[Link]] | None = None  # links by source
-        self._upstream_cache: dict[str, list[str]] = {}
+        self._upstream_cache: dict[Any, Any] = {}
         self._upstream_of: list[str] | None = None  # the order _upstream_cache was built on
         self._downstream_cache: dict[str, frozenset[str]] = {}
         self._downstream_of: list[str] | None = None
@@ -223,6 +223,16 @@ class Graph:
             cached = frozenset(nx.descendants(self.dag, node_id))
             self._downstream_cache[node_id] = cached
         return cached
+
+    def upstream_index(self, node: NodeRef) -> dict[str, int]:
+        """Position of ``node`` and each of its ancestors in :meth:`upstream_order` (cached
+        with it)."""
+        order = self.upstream_order(node)
+        key = ("index", order[-1])
+        cached = self._upstream_cache.get(key)
+        if cached is None or cached[0] is not order:
+            cached = self._upstream_cache[key] = (order, {n: i for i, n in enumerate(order)})
+        return cached[1]
 
     def upstream_order(self, node: NodeRef) -> list[str]:
         """Ids of ``node`` and its ancestors in topological order (cached per topology)."""

@@ -120,8 +120,10 @@ class Group(NodeType):
             ctx.set_changes("curves", Changes.all())
             ctx.report_rows(out.count)
         else:
-            rows = [r + off for r, off in zip(member_rows, self.member_offsets, strict=True)]
-            idx = np.concatenate(rows) if rows else np.zeros(0, np.int64)
+            rows = [r + off for r, off in zip(member_rows, self.member_offsets, strict=True)
+                    if r.size]
+            idx = (rows[0] if len(rows) == 1 else np.concatenate(rows)) if rows else np.zeros(
+                0, np.int64)
             ctx.set_changes("curves", Changes.rows(idx, assume_unique=True))
             ctx.report_rows(idx.size)
         return {"curves": out}
