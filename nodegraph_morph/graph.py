@@ -127,10 +127,9 @@ class Graph:
         self._topo_cache: list[str] | None = None
         self._into_cache: dict[str, list[Link]] | None = None  # links by destination
         self._out_cache: dict[str, list[Link]] | None = None  # links by source
-        self._upstream_cache: dict[Any, Any] = {}
-        self._upstream_of: list[str] | None = None  # the order _upstream_cache was built on
-        self._downstream_cache: dict[str, frozenset[str]] = {}
-        self._downstream_of: list[str] | None = None
+        # look-ups derived from the topology, by kind and node id; rebuilt with its order
+        self._derived: dict[str, dict[str, Any]] = {}
+        self._derived_of: list[str] | None = None  # the topological order they were built on
         self._evaluator = Evaluator(self)
 
     # -- lookup ------------------------------------------------------------------------
@@ -213,37 +212,39 @@ class Graph:
             )
         return self._topo_cache
 
+    def _topology_cache(self, kind: str) -> dict[str, Any]:
+        """The cache of one kind of topology look-up (emptied when the topology changes)."""
+        order = self.topological_order()
+        if self._derived_of is not order:
+            self._derived, self._derived_of = {}, order
+        return self._derived.setdefault(kind, {})
+
     def downstream_ids(self, node_id: str) -> frozenset[str]:
         """Ids of every node downstream of the node ``node_id`` (cached per topology)."""
-        order = self.topological_order()
-        if self._downstream_of is not order:
-            self._downstream_cache, self._downstream_of = {}, order
-        cached = self._downstream_cache.get(node_id)
+        cache = self._topology_cache("downstream")
+        cached = cache.get(node_id)
         if cached is None:
-            cached = frozenset(nx.descendants(self.dag, node_id))
-            self._downstream_cache[node_id] = cached
+            cached = cache[node_id] = frozenset(nx.descendants(self.dag, node_id))
         return cached
 
     def upstream_index(self, node: NodeRef) -> dict[str, int]:
         """Position of ``node`` and each of its ancestors in :meth:`upstream_order` (cached
-        with it)."""
-        order = self.upstream_order(node)
-        key = ("index", order[-1])
-        cached = self._upstream_cache.get(key)
-        if cached is None or cached[0] is not order:
-            cached = self._upstream_cache[key] = (order, {n: i for i, n in enumerate(order)})
-        return cached[1]
+        per topology)."""
+        nid = self.node(node).id
+        cache = self._topology_cache("upstream index")
+        cached = cache.get(nid)
+        if cached is None:
+            cached = cache[nid] = {n: i for i, n in enumerate(self.upstream_order(nid))}
+        return cached
 
     def upstream_order(self, node: NodeRef) -> list[str]:
         """Ids of ``node`` and its ancestors in topological order (cached per topology)."""
         nid = self.node(node).id
-        order = self.topological_order()
-        if self._upstream_of is not order:
-            self._upstream_cache, self._upstream_of = {}, order
-        cached = self._upstream_cache.get(nid)
+        cache = self._topology_cache("upstream")
+        cached = cache.get(nid)
         if cached is None:
             needed = nx.ancestors(self.dag, nid) | {nid}
-            cached = self._upstream_cache[nid] = [n for n in order if n in needed]
+            cached = cache[nid] = [n for n in self.topological_order() if n in needed]
         return cached
 
     # -- editing -----------------------------------------------------------------------

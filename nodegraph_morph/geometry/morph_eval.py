@@ -262,9 +262,7 @@ def refresh_points(
         raise ValueError("refresh_points: tension, continuity and bias must not vary per curve")
     if timed is not None:
         vertex_ids, start, end, frame, easing, out = timed
-        if vertex_ids.shape[0] != n_curves or start.shape[0] != n_curves or (
-                end.shape[0] != n_curves):
-            raise ValueError("vertex_ids, start and end must have one entry per curve")
+        _check_per_curve(n_curves, vertex_ids, start, end)
     if numba_enabled():
         use_table = table is not None
         if timed is None:
@@ -319,6 +317,13 @@ def _ease(x, code, power, breaks, coeffs):  # pragma: no cover - compiled
     if x <= 0.0:
         return 0.0
     return y
+
+
+@jit
+def _eased_time(frame, s, e, code, power, breaks, coeffs):  # pragma: no cover - compiled
+    """Eased normalised time of the window [s, e] at the frame (a step when e <= s)."""
+    t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
+    return _ease(t, code, power, breaks, coeffs)
 
 
 @jit
@@ -377,10 +382,7 @@ def _timed_kernel(coefficients, rows, vertex_ids, start, end, frame, code, power
                                + m_ahead * coefficients.strides[1], coefficients.strides[1])
             prefetch_row(table, m_ahead)
         m = rows[r]
-        s = start[m]
-        e = end[m]
-        t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
-        u = _ease(t, code, power, breaks, coeffs)
+        u = _eased_time(frame, start[m], end[m], code, power, breaks, coeffs)
         if use_table:
             u = _inverse(table, m, u)
         _write_point(coefficients, m, u, out, vertex_ids[m])
@@ -539,11 +541,8 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
                         table[m, j] = lengths[j, c]
                 else:
                     _table_row(prepared, c, False, weights, cum, table, m)
-            if timed:  # as _timed_kernel (written out: a helper taking arrays is dear)
-                s = start[m]
-                e = end[m]
-                t = (frame - s) / (e - s) if e > s else (1.0 if frame >= s else 0.0)
-                u = _ease(t, code, power, breaks, coeffs)
+            if timed:  # as _timed_kernel
+                u = _eased_time(frame, start[m], end[m], code, power, breaks, coeffs)
                 if use_table:
                     u = _inverse(table, m, u)
                 _write_point(packed, m, u, out, vertex_ids[m])
@@ -673,6 +672,13 @@ def arc_tables(
     return out
 
 
+def _check_per_curve(n_curves: int, vertex_ids: IndexArray, start: FloatArray,
+                     end: FloatArray) -> None:
+    if vertex_ids.shape[0] != n_curves or start.shape[0] != n_curves or (
+            end.shape[0] != n_curves):
+        raise ValueError("vertex_ids, start and end must have one entry per curve")
+
+
 def evaluate_timed(
     coefficients: FloatArray,
     rows: IndexArray,
@@ -702,9 +708,7 @@ def evaluate_timed(
     n_curves = coefficients.shape[1]
     if idx.min() < 0 or idx.max() >= n_curves:  # the compiled kernel does not check
         raise IndexError(f"curve rows out of range for {n_curves} curves")
-    if vertex_ids.shape[0] != n_curves or start.shape[0] != n_curves or (
-            end.shape[0] != n_curves):
-        raise ValueError("vertex_ids, start and end must have one entry per curve")
+    _check_per_curve(n_curves, vertex_ids, start, end)
     if table is not None and table.shape[0] != n_curves:
         raise ValueError("the arc-length table must have one row per curve")
     code, power, breaks, coeffs = easing

@@ -41,7 +41,7 @@ import numpy as np
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.geometry import splines
 from nodegraph_morph.geometry.easing import Easing
-from nodegraph_morph.geometry.morph_eval import arc_tables, evaluate_timed, pack, refresh_points
+from nodegraph_morph.geometry.morph_eval import evaluate_timed, refresh_points, table_size
 from nodegraph_morph.geometry.timewindow import WindowIndex, union_rows
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
@@ -61,13 +61,14 @@ class _Block:
         self.lo = lo
         self.hi = lo + block.count
         self.all_rows = np.arange(block.count, dtype=np.int64)
-        points = block.rows_points(slice(None))  # an offset block is not kept materialised
-        shape = dict(block.shape)
-        prepared = splines.prepare(points, block.kind, **shape)
-        self.spec = splines.make_spec(block.kind, 1, block.point_count, **shape)
-        self.no_offset = np.full((block.point_count, 3), -0.0)  # x + -0.0 is x, bitwise
-        self.packed = pack(prepared.coefficients)
-        self.table = None if samples is None else arc_tables(self.packed, samples)
+        n = block.point_count
+        self.spec = splines.make_spec(block.kind, 1, n, **dict(block.shape))
+        self.no_offset = np.full((n, 3), -0.0)  # x + -0.0 is x, bitwise
+        n_segments = splines.segment_parameters(n, block.kind).size - 1
+        self.packed = np.empty((n_segments, block.count, 4, 3))
+        self.table = None if samples is None else np.empty(
+            (block.count, table_size(n_segments, samples)), np.float32)
+        self.refresh(self.all_rows, samples, None)
 
     def refresh(self, local: np.ndarray, samples: int | None, timed: tuple | None) -> None:
         """Re-prepare curves ``local`` (block rows) from the block's current points and,

@@ -188,8 +188,7 @@ class Group(NodeType):
         self.out_blocks: tuple[CurveBlock, ...] | None = None
         self.offset_blocks: list[list[OffsetCurveBlock | None]] = [
             [None] * len(m.blocks) for m in members]
-        self.wrapped_blocks: list[list[CurveBlock | None]] = [
-            [None] * len(m.blocks) for m in members]
+        self.member_blocks: list[tuple[CurveBlock, ...] | None] = [None] * len(members)
 
     @staticmethod
     def _member_rows(members: list[CurveSet], changes: list[Changes], full: bool
@@ -293,21 +292,20 @@ class Group(NodeType):
         # points and unedited coordinates pass through unchanged.
         offset = np.where(self.edit == 0.0, -0.0, self.edit)
         self.blocks_changed = all_rows or self.out_blocks is None
-        seen = getattr(self, "member_blocks", None) if not all_rows else None
         for i, member in enumerate(members):
             local = rows[i]
-            if not local.size and seen is not None and seen[i] is member.blocks:
+            # the member blocks wrapped at the last compute (None: wrap every block)
+            before = None if all_rows else self.member_blocks[i]
+            if not local.size and before is member.blocks:
                 continue  # the same block objects, no row changed: the same wrapping
             cuts = np.searchsorted(local, member.offsets) if local.size else None
-            wrapped = self.wrapped_blocks[i]
             for b, block in enumerate(member.blocks):
                 hit = cuts is not None and cuts[b] < cuts[b + 1]
-                if all_rows or hit or wrapped[b] is not block:
-                    wrapped[b] = block
+                if before is None or hit or before[b] is not block:
                     self.offset_blocks[i][b] = OffsetCurveBlock(
                         block, offset, (*block.group_path, node_id))
                     self.blocks_changed = True
-        self.member_blocks = [m.blocks for m in members]
+            self.member_blocks[i] = member.blocks
 
     def _space(self, src: np.ndarray, edited: np.ndarray, p: Any) -> np.ndarray:
         n = src.shape[1]
