@@ -42,16 +42,24 @@ class Changes:
         return _NONE
 
     @classmethod
-    def rows(cls, indices: Iterable[int] | np.ndarray, *, assume_unique: bool = False) -> Changes:
+    def rows(cls, indices: Iterable[int] | np.ndarray, *, assume_unique: bool = False,
+             owned: bool = False) -> Changes:
         """The given row indices changed.
 
         ``indices`` is any integer array-like; it is sorted and de-duplicated
         unless ``assume_unique`` promises it already is sorted and unique.
+        ``owned`` (with ``assume_unique``) hands over an int64 array nobody else
+        holds: it is kept (made read-only) instead of copied.
         """
-        arr = np.asarray(indices, dtype=np.int64).ravel()
+        arr = np.asarray(indices, dtype=np.int64)
+        if arr.ndim != 1:
+            arr = arr.ravel()
         if arr.size == 0:
             return _NONE
-        arr = np.unique(arr) if not assume_unique else arr.copy()
+        if not assume_unique:
+            arr = np.unique(arr)
+        elif not (owned and arr.base is None and arr is indices):
+            arr = arr.copy()
         arr.flags.writeable = False
         return cls(arr)
 

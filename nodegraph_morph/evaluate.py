@@ -17,6 +17,7 @@ since the destination last consumed it. An edit marks nodes dirty:
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -24,6 +25,9 @@ from nodegraph_morph.changes import Changes
 from nodegraph_morph.errors import NodeComputeError, NodegraphError
 from nodegraph_morph.node import ComputeContext
 from nodegraph_morph.params import FrozenDict, values_equal
+
+_ALL = Changes.all()
+_NONE = Changes.none()
 
 if TYPE_CHECKING:
     from nodegraph_morph.graph import Graph, Link
@@ -109,7 +113,7 @@ class Evaluator:
         self._dirty: set[str] = set()
         self._needs_full: set[str] = set()
         self._pending: dict[Link, Changes] = {}
-        self._last_params: dict[str, dict[str, Any]] = {}
+        self._last_params: dict[str, Mapping[str, Any]] = {}
         self._last_params_object: dict[str, Any] = {}  # the (immutable) params last computed
         self._last_frame: dict[str, float] = {}
         self.errors: dict[str, str] = {}
@@ -136,7 +140,7 @@ class Evaluator:
         """Path params re-expressed against a new base directory: same files, no dirtying."""
         node._params = FrozenDict({**node.params, **values})
         if node.id in self._last_params:
-            self._last_params[node.id].update(values)
+            self._last_params[node.id] = {**self._last_params[node.id], **values}
 
     def link_added(self, link: Link) -> None:
         self._pending[link] = Changes.all()
@@ -208,20 +212,16 @@ class Evaluator:
             self.last_stats = stats
         return self._outputs[target_node.id]
 
-    def _gather_inputs(self, node_id: str) -> tuple[dict[str, list[tuple[Any, Changes]]], dict]:
-        graph = self._graph
-        node = graph.node(node_id)
+    def _gather_inputs(self, node: Any) -> tuple[dict[str, list[tuple[Any, Changes]]], dict]:
+        outputs, pending = self._outputs, self._pending
         inputs: dict[str, list[tuple[Any, Changes]]] = {}
         multi: dict[str, bool] = {}
-        for port in node.type.inputs:
-            multi[port.name] = port.multi
-            conns = []
-            for link in graph.links_into(node_id, port.name):
-                value = self._outputs[link.src][link.src_port]
-                conns.append((value, self._pending.get(link, Changes.all())))
-            if not conns and not port.optional:
-                raise NodeComputeError(node.name, f"input '{port.name}' is not connected")
-            inputs[port.name] = conns
+        for name, is_multi, optional, links in self._graph.input_plan(node.id):
+            multi[name] = is_multi
+            conns = [(outputs[k.src][k.src_port], pending.get(k, _ALL)) for k in links]
+            if not conns and not optional:
+                raise NodeComputeError(node.name, f"input '{name}' is not connected")
+            inputs[name] = conns
         return inputs, multi
 
     def _compute(self, node_id: str, stats: EvalStats) -> None:
@@ -229,7 +229,7 @@ class Evaluator:
         node = graph.node(node_id)
         full = node_id in self._needs_full or node_id not in self._outputs
         try:
-            inputs, multi = self._gather_inputs(node_id)
+            inputs, multi = self._gather_inputs(node)
         except NodeComputeError as exc:
             self._fail(node_id, exc.reason)
             raise
@@ -281,12 +281,14 @@ class Evaluator:
 
         # Success: store outputs, hand the changes on to the outgoing links.
         self._outputs[node_id] = result
-        for link in graph.links_out_of(node_id):
-            changes = ctx.output_changes.get(link.src_port, Changes.all())
-            self._pending[link] = self._pending.get(link, Changes.none()) | changes
-        for link in graph.links_into_node(node_id):
-            self._pending[link] = Changes.none()
-        self._last_params[node_id] = dict(params)
+        links_out, links_in = graph.link_plan(node_id)
+        pending, output_changes = self._pending, ctx.output_changes
+        for link in links_out:
+            changes = output_changes.get(link.src_port, _ALL)
+            pending[link] = pending.get(link, _NONE) | changes
+        for link in links_in:
+            pending[link] = _NONE
+        self._last_params[node_id] = params  # (immutable: kept, not copied)
         self._last_params_object[node_id] = params
         self._last_frame[node_id] = self.frame
         self._dirty.discard(node_id)

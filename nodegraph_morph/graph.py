@@ -227,6 +227,28 @@ class Graph:
             cached = cache[node_id] = frozenset(nx.descendants(self.dag, node_id))
         return cached
 
+    def input_plan(self, node_id: str) -> tuple[tuple[str, bool, bool, tuple[Link, ...]], ...]:
+        """``(port, multi, optional, links)`` for each input of the node ``node_id``, its
+        links in connection order (cached per topology: what an evaluation gathers)."""
+        cache = self._topology_cache("inputs")
+        cached = cache.get(node_id)
+        if cached is None:
+            links = self.links_into_node(node_id)
+            cached = cache[node_id] = tuple(
+                (port.name, port.multi, port.optional,
+                 tuple(k for k in links if k.dst_port == port.name))
+                for port in self._nodes[node_id].type.inputs)
+        return cached
+
+    def link_plan(self, node_id: str) -> tuple[tuple[Link, ...], tuple[Link, ...]]:
+        """``(links out of, links into)`` the node ``node_id`` (cached per topology)."""
+        cache = self._topology_cache("links")
+        cached = cache.get(node_id)
+        if cached is None:
+            cached = cache[node_id] = (tuple(self.links_out_of(node_id)),
+                                       tuple(self.links_into_node(node_id)))
+        return cached
+
     def upstream_index(self, node: NodeRef) -> dict[str, int]:
         """Position of ``node`` and each of its ancestors in :meth:`upstream_order` (cached
         per topology)."""

@@ -199,7 +199,7 @@ class Param:
         if self.dtype == "b" and arr.dtype.kind != "b":
             raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
         arr = arr.astype(want, copy=False)
-        if self.dtype == "f" and not np.all(np.isfinite(arr)):
+        if self.dtype == "f" and not np.isfinite(arr).all():
             raise ValueError("array holds NaN or infinite values")
         if self.shape is not None:
             if arr.size == 0 and len(self.shape) > 1 and arr.ndim == 1:
@@ -321,7 +321,7 @@ def values_equal(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)):
             return False
-        return a.dtype == b.dtype and a.shape == b.shape and bool(np.array_equal(a, b))
+        return a.dtype == b.dtype and a.shape == b.shape and bool((a == b).all())
     if isinstance(a, Mapping) and isinstance(b, Mapping):
         return a.keys() == b.keys() and all(values_equal(a[k], b[k]) for k in a)
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):

@@ -208,15 +208,11 @@ class OffsetCurveBlock(CurveBlock):
             base, offset = block.base, block.offset + offset
         else:
             base = block
-        put = object.__setattr__
-        put(self, "vertex_ids", base.vertex_ids)
-        put(self, "kind", base.kind)
-        put(self, "shape", base.shape)
-        put(self, "group_path", group_path)
-        put(self, "origin", base.origin)
-        put(self, "base", base)
-        put(self, "offset", offset)
-        put(self, "sums", None if base.sums is None else base.sums + base.count * offset)
+        sums = base.sums
+        self.__dict__.update(  # (a frozen dataclass: one update instead of eight setattrs)
+            vertex_ids=base.vertex_ids, kind=base.kind, shape=base.shape,
+            group_path=group_path, origin=base.origin, base=base, offset=offset,
+            sums=None if sums is None else sums + base.vertex_ids.shape[0] * offset)
 
     @cached_property
     def points(self) -> np.ndarray:  # type: ignore[override]
@@ -288,7 +284,7 @@ class CurveSet:
     vertex_count: int = 0
     source: Mesh | None = None
 
-    @property
+    @cached_property
     def count(self) -> int:
         """Number of curves (rows), over all blocks."""
         return int(self.offsets[-1])

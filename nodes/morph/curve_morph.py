@@ -195,6 +195,7 @@ class CurveMorph(NodeType):
         self.out = np.array(source.vertices, dtype=np.float64, copy=True)
         self.attrs = self._feedback(sets, covered)
         self._evaluate(self.live_rows, ctx.frame)
+        self.wrapped = None  # new buffers: a new mesh
         self._wrap(source)
 
     def _gather_windows(self, timing: Timing | None, ctx: ComputeContext) -> None:
@@ -237,7 +238,13 @@ class CurveMorph(NodeType):
         return attrs
 
     def _wrap(self, source: Mesh) -> None:
-        self.mesh = source.with_vertices(self.out, **self.attrs)
+        """The output mesh: the source's faces with the buffers this node updates in place.
+
+        An update from the same source keeps the mesh object (it holds the same
+        buffers, so it already shows the new positions)."""
+        if getattr(self, "wrapped", None) is not source:
+            self.mesh = source.with_vertices(self.out, **self.attrs)
+            self.wrapped = source
 
     # -- evaluation ----------------------------------------------------------------
     def _evaluate(self, rows: np.ndarray, frame: float) -> None:
@@ -261,11 +268,9 @@ class CurveMorph(NodeType):
         curve_rows: list[np.ndarray] = []
         refreshed: list[tuple[_Block, np.ndarray]] = []
         for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
-            a, b = self.set_ranges[i]
-            if s.blocks is not self.set_blocks[i]:  # carry this compute's arrays
+            a = self.set_ranges[i][0]
+            if s.blocks is not self.set_blocks[i]:  # a new tuple: the same structure
                 self.set_blocks[i] = s.blocks
-                for k in range(a, b):
-                    self.blocks[k].block = s.blocks[k - a]
             if c.is_none:
                 continue
             if c.is_all:
@@ -277,6 +282,9 @@ class CurveMorph(NodeType):
             cuts = np.searchsorted(idx, bounds)
             for k in np.flatnonzero(np.diff(cuts)).tolist():
                 blk = self.blocks[a + k]
+                # refresh from this compute's block (rows that did not change read the
+                # same values from the one held before)
+                blk.block = s.blocks[k]
                 local = idx[cuts[k]:cuts[k + 1]] - bounds[k]
                 refreshed.append((blk, local))
                 curve_rows.append(local + blk.lo)
@@ -311,7 +319,7 @@ class CurveMorph(NodeType):
                 moved = self.covered_ids  # every live curve: every covered vertex
             else:
                 verts = self.vids[rows]
-                if verts.size > 1 and not bool(np.all(verts[1:] > verts[:-1])):
+                if verts.size > 1 and not bool((verts[1:] > verts[:-1]).all()):
                     verts = np.sort(verts)  # (blocks of one source are usually in order)
                 moved = union_rows([verts, timing_verts], self.owner.size)
             if moved.size == self.owner.size:

@@ -37,6 +37,7 @@ show each group's curve before the edits of enclosing groups.
 
 from __future__ import annotations
 
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -87,14 +88,14 @@ class Group(NodeType):
         members: list[CurveSet] = ctx.input("members")
         member_changes: list[Changes] = ctx.input_changes("members")
         p = ctx.params
-        self._check_members(members)
         mode = p["mode"]
         member_signatures = tuple(m.signature() for m in members)
         key = (member_signatures, mode, p["points"])
         known = getattr(self, "control_count", None)
         if known is not None and known[0] == key:
-            n_ctrl = known[1]  # the same blocks: the same point count
+            n_ctrl = known[1]  # the same blocks: the same point count (and checks)
         else:
+            self._check_members(members)
             n_ctrl = self._control_count(members, mode, p["points"])
             self.control_count = (key, n_ctrl)
         edit = self._offsets(p["edit"], n_ctrl)
@@ -104,13 +105,13 @@ class Group(NodeType):
                 or self._ids_moved(members, member_changes))
         if full:
             self._allocate(members, signature, mode)
-        member_rows = self._member_rows(members, member_changes, full)
+        member_rows = self._member_rows(member_changes, full)
         rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p,
                                              full or changed(ctx, ("centroid",)))
         edit_changed = full or changed(ctx, ("edit",))
         all_rows = edit_changed or (mode == "space" and rest_changed)
         if all_rows:
-            member_rows = [np.arange(m.count, dtype=np.int64) for m in members]
+            member_rows = [None] * len(members)
         self.edit = edit
         if mode == "space":  # every compute: a warning lasts as long as its cause
             self._check_up(ctx, p["up"])
@@ -120,11 +121,12 @@ class Group(NodeType):
             ctx.set_changes("curves", Changes.all())
             ctx.report_rows(out.count)
         else:
-            rows = [r + off for r, off in zip(member_rows, self.member_offsets, strict=True)
-                    if r.size]
+            rows = [np.arange(off, off + m.count, dtype=np.int64) if r is None else r + off
+                    for m, r, off in zip(members, member_rows, self.member_offsets, strict=True)
+                    if r is None or r.size]
             idx = (rows[0] if len(rows) == 1 else np.concatenate(rows)) if rows else np.zeros(
                 0, np.int64)
-            ctx.set_changes("curves", Changes.rows(idx, assume_unique=True))
+            ctx.set_changes("curves", Changes.rows(idx, assume_unique=True, owned=True))
             ctx.report_rows(idx.size)
         return {"curves": out}
 
@@ -147,15 +149,25 @@ class Group(NodeType):
                              f"{counts}; use mode 'space' for mixed counts")
         return counts[0] if counts else 2
 
-    @staticmethod
-    def _offsets(edit: np.ndarray, n_ctrl: int) -> np.ndarray:
+    def _offsets(self, edit: np.ndarray, n_ctrl: int) -> np.ndarray:
+        """(n_ctrl, 3) offsets of the control points (the ends pinned at zero).
+
+        Kept with the (immutable) param array they came from, together with the
+        offsets a direct-mode block adds (``-0.0`` where there is none).
+        """
+        known = getattr(self, "offsets_of", None)
+        if known is not None and known[0] is edit and known[1] == n_ctrl:
+            return known[2]
         offsets = np.zeros((n_ctrl, 3))
-        if edit.shape[0] == 0:
-            return offsets
-        if edit.shape[0] != n_ctrl - 2:
-            raise ValueError(f"param 'edit' has {edit.shape[0]} rows, expected {n_ctrl - 2} "
-                             f"(the interior points of a {n_ctrl}-point control curve) or none")
-        offsets[1:-1] = edit
+        if edit.shape[0] != 0:
+            if edit.shape[0] != n_ctrl - 2:
+                raise ValueError(f"param 'edit' has {edit.shape[0]} rows, expected "
+                                 f"{n_ctrl - 2} (the interior points of a {n_ctrl}-point "
+                                 "control curve) or none")
+            offsets[1:-1] = edit
+        # x + (-0.0) == x bitwise for every x (signed zeros too): the pinned end
+        # points and unedited coordinates pass through unchanged.
+        self.offsets_of = (edit, n_ctrl, offsets, np.where(offsets == 0.0, -0.0, offsets))
         return offsets
 
     def _ids_moved(self, members: list[CurveSet], changes: list[Changes]) -> bool:
@@ -182,7 +194,9 @@ class Group(NodeType):
                            if mode == "space" else None)
         self.member_offsets = np.concatenate(
             [[0], np.cumsum([m.count for m in members])[:-1]]).astype(np.int64)
-        self.sums: list[np.ndarray | None] = [None] * len(members)
+        self.sums: np.ndarray | None = None  # (P, n, 3) member sums, filled by the centroid
+        self.counts = np.array([m.count for m in members], dtype=np.float64)
+        self.total = sum(m.count for m in members)
         self.chunk_sums = [[ChunkSums() for _ in m.blocks] for m in members]
         self.rest: np.ndarray | None = None
         self.out_blocks: tuple[CurveBlock, ...] | None = None
@@ -191,11 +205,11 @@ class Group(NodeType):
         self.member_blocks: list[tuple[CurveBlock, ...] | None] = [None] * len(members)
 
     @staticmethod
-    def _member_rows(members: list[CurveSet], changes: list[Changes], full: bool
-                     ) -> list[np.ndarray]:
+    def _member_rows(changes: list[Changes], full: bool) -> list[np.ndarray | None]:
+        """The changed rows of each member (sorted), None where all of them changed."""
         if full:
-            return [np.arange(m.count, dtype=np.int64) for m in members]
-        return [c.resolve(m.count) for m, c in zip(members, changes, strict=True)]
+            return [None] * len(changes)
+        return [None if c.is_all else c.indices for c in changes]
 
     # -- centroid ------------------------------------------------------------------
     def _block_points(self, block: CurveBlock, rows: slice, mode: str, n_ctrl: int
@@ -222,12 +236,15 @@ class Group(NodeType):
         bitwise the sum of a full one.
         """
         total = np.zeros((n_ctrl, 3))
-        cuts = None if rows is None else np.searchsorted(rows, member.offsets)
+        cuts = None
         for b, block in enumerate(member.blocks):
-            if block.sums is not None and self._raw_points_enter(block, mode, n_ctrl):
+            if block.sums is not None and (mode == "direct"  # (one point count: raw points)
+                                           or self._raw_points_enter(block, mode, n_ctrl)):
                 total += block.sums
                 continue
-            local = None if cuts is None else rows[cuts[b]:cuts[b + 1]] - member.offsets[b]
+            if cuts is None and rows is not None:
+                cuts = np.searchsorted(rows, member.offsets)
+            local = None if rows is None else rows[cuts[b]:cuts[b + 1]] - member.offsets[b]
             total += self.chunk_sums[i][b].update(
                 lambda span, block=block: self._block_points(block, span, mode, n_ctrl),
                 block.count, (n_ctrl, 3), local)
@@ -237,17 +254,20 @@ class Group(NodeType):
                          n_ctrl: int, p: Any, reweigh: bool) -> bool:
         """Update the rest control curve; ``reweigh``: the sums or weighting may all have
         changed (a full compute, or param ``centroid``). Returns whether it moved."""
-        if not reweigh and self.rest is not None and not any(r.size for r in rows):
+        if not reweigh and self.rest is not None and not any(
+                r is None or r.size for r in rows):
             return False  # no member row changed: neither did the centroid
-        for i, member in enumerate(members):
-            if self.sums[i] is None:  # (after a full compute, every one)
-                self.sums[i] = self._member_sum(i, member, None, mode, n_ctrl)
-            elif rows[i].size:
-                self.sums[i] = self._member_sum(i, member, rows[i], mode, n_ctrl)
-        counts = np.array([m.count for m in members], dtype=np.float64)
-        sums = np.stack([s for s in self.sums if s is not None])
-        rest = _weighted_centroid(sums, counts, p["centroid"])
-        rest_changed = self.rest is None or not np.array_equal(rest, self.rest)
+        if self.sums is None:  # (after a full compute)
+            self.sums = np.stack([self._member_sum(i, member, None, mode, n_ctrl)
+                                  for i, member in enumerate(members)])
+        else:
+            for i, member in enumerate(members):
+                local = rows[i]
+                if local is None or local.size:
+                    self.sums[i] = self._member_sum(i, member, local, mode, n_ctrl)
+        rest = _weighted_centroid(self.sums, self.counts, p["centroid"])
+        rest_changed = self.rest is None or bool((rest != self.rest).any())
+        rest.flags.writeable = False
         self.rest = rest
         return rest_changed
 
@@ -264,8 +284,9 @@ class Group(NodeType):
                      "with small edits; choose an up across the curve")
 
     # -- applying the edit ---------------------------------------------------------
-    def _apply(self, members: list[CurveSet], rows: list[np.ndarray], mode: str, p: Any,
-               all_rows: bool, node_id: str) -> None:
+    def _apply(self, members: list[CurveSet], rows: list[np.ndarray | None], mode: str,
+               p: Any, all_rows: bool, node_id: str) -> None:
+        """Apply the edit to the member rows that changed (``rows``: see _member_rows)."""
         if mode == "direct":
             self._apply_direct(members, rows, all_rows, node_id)
             return
@@ -274,6 +295,8 @@ class Group(NodeType):
             self.maps = {}
         for i, member in enumerate(members):
             local = rows[i]
+            if local is None:
+                local = np.arange(member.count, dtype=np.int64)
             if local.size == 0:
                 continue
             cuts = np.searchsorted(local, member.offsets)
@@ -284,21 +307,20 @@ class Group(NodeType):
                 sel = as_slice(sel)
                 self.out_points[i][b][sel] = self._space(block.rows_points(sel), edited, p)
 
-    def _apply_direct(self, members: list[CurveSet], rows: list[np.ndarray], all_rows: bool,
-                      node_id: str) -> None:
+    def _apply_direct(self, members: list[CurveSet], rows: list[np.ndarray | None],
+                      all_rows: bool, node_id: str) -> None:
         """Wrap every member block whose rows (or whose block) changed in a new
         :class:`OffsetCurveBlock`: no point moves until a consumer reads it."""
-        # x + (-0.0) == x bitwise for every x (signed zeros too): the pinned end
-        # points and unedited coordinates pass through unchanged.
-        offset = np.where(self.edit == 0.0, -0.0, self.edit)
+        offset = self.offsets_of[3]  # (see _offsets)
         self.blocks_changed = all_rows or self.out_blocks is None
         for i, member in enumerate(members):
             local = rows[i]
             # the member blocks wrapped at the last compute (None: wrap every block)
-            before = None if all_rows else self.member_blocks[i]
-            if not local.size and before is member.blocks:
+            before = None if all_rows or local is None else self.member_blocks[i]
+            if before is member.blocks and not local.size:
                 continue  # the same block objects, no row changed: the same wrapping
-            cuts = np.searchsorted(local, member.offsets) if local.size else None
+            cuts = np.searchsorted(local, member.offsets) if before is not None and \
+                local.size else None
             for b, block in enumerate(member.blocks):
                 hit = cuts is not None and cuts[b] < cuts[b + 1]
                 if before is None or hit or before[b] is not block:
@@ -329,7 +351,7 @@ class Group(NodeType):
                 full: bool) -> CurveSet:
         if mode == "direct":
             if self.blocks_changed:  # a new tuple tells consumers that blocks changed
-                self.out_blocks = tuple(block for row in self.offset_blocks for block in row)
+                self.out_blocks = tuple(chain.from_iterable(self.offset_blocks))
         elif getattr(self, "out_blocks", None) is None:  # same layout: reuse the blocks
             self.out_blocks = tuple(
                 CurveBlock(block.vertex_ids, self.out_points[i][b], block.kind, block.shape,
@@ -357,9 +379,9 @@ class Group(NodeType):
             fresh[i] = (member.controls, part)
             controls.update(part)
         self.wrapped_by_member = fresh
-        rest = self.rest.copy()
-        total = sum(m.count for m in members)
-        controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind, total)
+        rest = self.rest  # (a new read-only array whenever the centroid moves)
+        controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind,
+                                         self.total)
         source = next((m.source for m in members if m.source is not None), None)
         vertex_count = members[0].vertex_count if members else 0
         # not a full compute: the same members' structure, so the same blocks' structure
