@@ -12,7 +12,7 @@ Units: positions are in the mesh file's units; times are in frames.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import MappingProxyType
@@ -160,6 +160,11 @@ class CurveBlock:
     def point_count(self) -> int:
         return int(self.points.shape[1])
 
+    @property
+    def keeps_sums(self) -> bool:
+        """Whether the block has ``sums`` (without computing them where they are lazy)."""
+        return self.sums is not None
+
     def rows_points(self, rows: slice | np.ndarray) -> np.ndarray:
         """Control points (R, n, 3) of some rows (a view for a slice)."""
         return self.points[rows]
@@ -196,7 +201,8 @@ class OffsetCurveBlock(CurveBlock):
     no point data until a consumer reads it. Wrapping an offset block adds the
     offsets (inner first), so ``base`` is always a plain block and every point is
     ``base + offset`` with one rounding, however deep the groups nest. ``sums``
-    follows from the base's (``base.sums + M * offset``) when the base keeps them.
+    follows from the base's (``base.sums + M * offset``) when the base keeps them,
+    computed when first read too.
 
     The producer makes a new block whenever rows of the base or the offset change
     (the block is a value; a kept ``points`` is never updated).
@@ -208,15 +214,22 @@ class OffsetCurveBlock(CurveBlock):
             base, offset = block.base, block.offset + offset
         else:
             base = block
-        sums = base.sums
-        self.__dict__.update(  # (a frozen dataclass: one update instead of eight setattrs)
+        self.__dict__.update(  # (a frozen dataclass: one update instead of seven setattrs)
             vertex_ids=base.vertex_ids, kind=base.kind, shape=base.shape,
-            group_path=group_path, origin=base.origin, base=base, offset=offset,
-            sums=None if sums is None else sums + base.vertex_ids.shape[0] * offset)
+            group_path=group_path, origin=base.origin, base=base, offset=offset)
 
     @cached_property
     def points(self) -> np.ndarray:  # type: ignore[override]
         return self.base.points + self.offset
+
+    @cached_property
+    def sums(self) -> np.ndarray | None:  # type: ignore[override]
+        base = self.base.sums
+        return None if base is None else base + self.base.vertex_ids.shape[0] * self.offset
+
+    @property
+    def keeps_sums(self) -> bool:
+        return self.base.sums is not None
 
     @property
     def point_count(self) -> int:
@@ -258,6 +271,57 @@ class ControlCurve:
     mode: str = "direct"
     kind: str = "catmull-rom"
     curve_count: int = 0
+
+    def with_parent(self, parent_path: tuple[str, ...]) -> ControlCurve:
+        """The same curve under other enclosing groups."""
+        return ControlCurve(self.group, self.points, self.rest, parent_path, self.mode,
+                            self.kind, self.curve_count)
+
+    def materialised(self) -> ControlCurve:
+        """A control curve holding its arrays (this one: see :class:`LazyControlCurve`)."""
+        return self
+
+
+class LazyControlCurve(ControlCurve):
+    """A control curve whose ``points`` and ``rest`` are computed when first read.
+
+    What a ``direct``-mode group outputs: there the control curve is display data
+    (the members' curves do not depend on it), so an evaluation that nobody
+    displays does not pay for the centroid. ``compute()`` returns ``(points,
+    rest)`` from the curves the group saw; it runs once, and the copies made by
+    :meth:`with_parent` share its result. :meth:`CurveSet.copy` (what the editor
+    hands to its display) stores the arrays.
+    """
+
+    def __init__(self, group: str, compute: Callable[[], tuple[np.ndarray, np.ndarray]] | None,
+                 parent_path: tuple[str, ...] = (), mode: str = "direct",
+                 kind: str = "catmull-rom", curve_count: int = 0, *,
+                 _cell: list[Any] | None = None) -> None:
+        self.__dict__.update(group=group, parent_path=parent_path, mode=mode, kind=kind,
+                             curve_count=curve_count,
+                             _cell=_cell if _cell is not None else [compute, None])
+
+    def _values(self) -> tuple[np.ndarray, np.ndarray]:
+        cell = self.__dict__["_cell"]
+        if cell[1] is None:
+            cell[1], cell[0] = cell[0](), None
+        return cell[1]
+
+    @property
+    def points(self) -> np.ndarray:  # type: ignore[override]
+        return self._values()[0]
+
+    @property
+    def rest(self) -> np.ndarray:  # type: ignore[override]
+        return self._values()[1]
+
+    def with_parent(self, parent_path: tuple[str, ...]) -> ControlCurve:
+        return LazyControlCurve(self.group, None, parent_path, self.mode, self.kind,
+                                self.curve_count, _cell=self.__dict__["_cell"])
+
+    def materialised(self) -> ControlCurve:
+        return ControlCurve(self.group, self.points, self.rest, self.parent_path, self.mode,
+                            self.kind, self.curve_count)
 
 
 @dataclass(frozen=True, eq=False)
@@ -322,7 +386,8 @@ class CurveSet:
     def copy(self) -> CurveSet:
         """A deep copy of the point arrays (vertex ids and the source mesh are shared)."""
         blocks = tuple(b.with_points(b.points.copy()) for b in self.blocks)
-        return CurveSet(blocks, dict(self.controls), self.vertex_count, self.source)
+        controls = {gid: c.materialised() for gid, c in self.controls.items()}
+        return CurveSet(blocks, controls, self.vertex_count, self.source)
 
 
 @dataclass(frozen=True, eq=False)

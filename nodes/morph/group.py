@@ -37,6 +37,7 @@ show each group's curve before the edits of enclosing groups.
 
 from __future__ import annotations
 
+from functools import partial
 from itertools import chain
 from typing import Any
 
@@ -48,7 +49,13 @@ from nodegraph_morph.geometry.curveframes import space_map
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
 from nodegraph_morph.registry import register
-from nodegraph_morph.types import ControlCurve, CurveBlock, CurveSet, OffsetCurveBlock
+from nodegraph_morph.types import (
+    ControlCurve,
+    CurveBlock,
+    CurveSet,
+    LazyControlCurve,
+    OffsetCurveBlock,
+)
 from nodes.morph._common import CURVE_KINDS, ChunkSums, as_slice, changed
 
 STRUCTURE_PARAMS = ("mode", "points", "kind", "alpha", "up")
@@ -106,8 +113,15 @@ class Group(NodeType):
         if full:
             self._allocate(members, signature, mode)
         member_rows = self._member_rows(member_changes, full)
-        rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p,
-                                             full or changed(ctx, ("centroid",)))
+        # direct mode over members that keep point sums: the centroid is display only,
+        # computed when the control curve is first read (see _output)
+        lazy = mode == "direct" and self._sums_kept(members)
+        if lazy:
+            self.sums = self.rest = None  # (the incremental centroid restarts if needed)
+            rest_changed = False
+        else:
+            rest_changed = self._update_centroid(members, member_rows, mode, n_ctrl, p,
+                                                 full or changed(ctx, ("centroid",)))
         edit_changed = full or changed(ctx, ("edit",))
         all_rows = edit_changed or (mode == "space" and rest_changed)
         if all_rows:
@@ -116,7 +130,8 @@ class Group(NodeType):
         if mode == "space":  # every compute: a warning lasts as long as its cause
             self._check_up(ctx, p["up"])
         self._apply(members, member_rows, mode, p, all_rows, ctx.node_id)
-        out = self._output(members, ctx.node_id, mode, p["kind"], full)
+        out = self._output(members, ctx.node_id, mode, p["kind"], full,
+                           (p["centroid"], n_ctrl) if lazy else None)
         if all_rows:
             ctx.set_changes("curves", Changes.all())
             ctx.report_rows(out.count)
@@ -203,6 +218,16 @@ class Group(NodeType):
         self.offset_blocks: list[list[OffsetCurveBlock | None]] = [
             [None] * len(m.blocks) for m in members]
         self.member_blocks: list[tuple[CurveBlock, ...] | None] = [None] * len(members)
+        self.sums_kept_of: list[tuple[tuple[CurveBlock, ...] | None, bool]] = [
+            (None, False)] * len(members)
+
+    def _sums_kept(self, members: list[CurveSet]) -> bool:
+        """Whether every member block keeps its point sums (checked per new blocks tuple)."""
+        kept = self.sums_kept_of
+        for i, member in enumerate(members):
+            if kept[i][0] is not member.blocks:
+                kept[i] = (member.blocks, all(b.keeps_sums for b in member.blocks))
+        return all(flag for _, flag in kept)
 
     @staticmethod
     def _member_rows(changes: list[Changes], full: bool) -> list[np.ndarray | None]:
@@ -348,7 +373,9 @@ class Group(NodeType):
 
     # -- output --------------------------------------------------------------------
     def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str,
-                full: bool) -> CurveSet:
+                full: bool, lazy: tuple[str, int] | None) -> CurveSet:
+        """The output curve set; ``lazy``: (weighting, point count) of a control curve
+        computed when first read (see :class:`LazyControlCurve`), else the one computed."""
         if mode == "direct":
             if self.blocks_changed:  # a new tuple tells consumers that blocks changed
                 self.out_blocks = tuple(chain.from_iterable(self.offset_blocks))
@@ -372,16 +399,19 @@ class Group(NodeType):
                 for gid, ctrl in member.controls.items():
                     if old_controls.get(gid) is ctrl:
                         part[gid] = old_part[gid]
-                    else:
-                        part[gid] = ControlCurve(ctrl.group, ctrl.points, ctrl.rest,
-                                                 (*ctrl.parent_path, node_id), ctrl.mode,
-                                                 ctrl.kind, ctrl.curve_count)
+                    else:  # (a lazy curve stays lazy)
+                        part[gid] = ctrl.with_parent((*ctrl.parent_path, node_id))
             fresh[i] = (member.controls, part)
             controls.update(part)
         self.wrapped_by_member = fresh
-        rest = self.rest  # (a new read-only array whenever the centroid moves)
-        controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind,
-                                         self.total)
+        if lazy is not None:
+            compute = partial(_centroid_of_sums, tuple(m.blocks for m in members),
+                              self.counts, lazy[0], lazy[1], self.edit)
+            controls[node_id] = LazyControlCurve(node_id, compute, (), mode, kind, self.total)
+        else:
+            rest = self.rest  # (a new read-only array whenever the centroid moves)
+            controls[node_id] = ControlCurve(node_id, rest + self.edit, rest, (), mode, kind,
+                                             self.total)
         source = next((m.source for m in members if m.source is not None), None)
         vertex_count = members[0].vertex_count if members else 0
         # not a full compute: the same members' structure, so the same blocks' structure
@@ -389,6 +419,25 @@ class Group(NodeType):
             getattr(self, "out_set", None), same_structure=not full)
         self.out_set = out
         return out
+
+
+def _centroid_of_sums(member_blocks: tuple[tuple[CurveBlock, ...], ...], counts: np.ndarray,
+                      weighting: str, n_ctrl: int, offsets: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """``(rest + offsets, rest)`` of a control curve from its members' block sums.
+
+    The member sums add the block sums in block order, as :meth:`Group._member_sum`
+    does, so the lazy and the eager centroid are the same bits.
+    """
+    sums = np.zeros((len(member_blocks), n_ctrl, 3))
+    for i, blocks in enumerate(member_blocks):
+        total = np.zeros((n_ctrl, 3))
+        for block in blocks:
+            total += block.sums
+        sums[i] = total
+    rest = _weighted_centroid(sums, counts, weighting)
+    rest.flags.writeable = False
+    return rest + offsets, rest
 
 
 def _weighted_centroid(sums: np.ndarray, counts: np.ndarray, weighting: str) -> np.ndarray:

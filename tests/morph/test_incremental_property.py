@@ -88,11 +88,24 @@ def check(mode: str, ops: list) -> None:
     for op in ops:
         apply(g, op, state)
         out = g.evaluate("morph", frame=state["frame"])
-    fresh = loads(dumps(g)).evaluate("morph", frame=state["frame"])
-    assert np.array_equal(out.vertices, fresh.vertices)
+    copy = loads(dumps(g))
+    fresh = copy.evaluate("morph", frame=state["frame"])
+    assert _bits(out.vertices) == _bits(fresh.vertices)
     assert sorted(out.attributes) == sorted(fresh.attributes)
     for name, values in fresh.attributes.items():
-        assert np.array_equal(out.attributes[name], values), name
+        assert _bits(out.attributes[name]) == _bits(values), name
+    # the control curves too (a direct-mode group computes its own when first read)
+    controls, fresh_controls = g.evaluate("root").controls, copy.evaluate("root").controls
+    assert sorted(controls) == sorted(fresh_controls)
+    for gid, ctrl in fresh_controls.items():
+        assert _bits(controls[gid].rest) == _bits(ctrl.rest), gid
+        assert _bits(controls[gid].points) == _bits(ctrl.points), gid
+        assert controls[gid].parent_path == ctrl.parent_path
+
+
+def _bits(values: np.ndarray) -> bytes:
+    """The exact bytes (signed zeros and all) of an array."""
+    return np.ascontiguousarray(values).tobytes()
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
