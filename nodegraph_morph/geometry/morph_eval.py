@@ -36,7 +36,7 @@ kernels; the numpy twins compute the same values (to rounding).
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from nodegraph_morph.geometry._backend import (
     PREFETCH_AHEAD,
@@ -71,6 +71,15 @@ __all__ = ["arc_tables", "evaluate_timed", "pack", "refresh", "refresh_points", 
 
 REFRESH_CHUNK = 64
 """Curves per pass of :func:`refresh_points` (its scratch stays in L1)."""
+
+_NO_TABLE = np.zeros((1, 2), np.float32)
+
+
+def _contiguous(array: ArrayLike, dtype: type) -> np.ndarray:
+    """``array`` itself when it is C-contiguous of ``dtype``, else a contiguous copy."""
+    if isinstance(array, np.ndarray) and array.dtype == dtype and array.flags.c_contiguous:
+        return array
+    return np.ascontiguousarray(array, dtype=dtype)
 
 
 def pack(
@@ -250,12 +259,13 @@ def refresh_points(
         packed: (segments, M, 4, 3) coefficients, written in place.
         table: (M, S) arc-length tables, written in place, or ``None``.
     """
-    idx = np.ascontiguousarray(rows, dtype=np.int64)
+    idx = _contiguous(rows, np.int64)
     if idx.size == 0:
         return
     n_curves, n_points = points.shape[:2]
-    if idx.min() < 0 or idx.max() >= n_curves or packed.shape[1] != n_curves:
-        raise IndexError("refresh_points: rows out of range, or packed not one row per curve")
+    out_of_range = "refresh_points: rows out of range, or packed not one row per curve"
+    if packed.shape[1] != n_curves:
+        raise IndexError(out_of_range)
     if segment_count(spec.kind, n_points) != packed.shape[0] or offset.shape != (n_points, 3):
         raise ValueError("refresh_points: points, offset and packed segments do not match")
     if max(spec.tension.shape[0], spec.continuity.shape[0], spec.bias.shape[0]) > 1:
@@ -269,15 +279,19 @@ def refresh_points(
             code, power, breaks, coeffs = 0, 1.0, np.zeros(1), np.zeros((1, 4))
             vertex_ids, start, end, frame, out = idx, np.zeros(0), np.zeros(0), 0.0, np.zeros(
                 (0, 3))
-        else:
+        else:  # (the easing's arrays: contiguous float64 from Easing.kernel_arrays)
             code, power, breaks, coeffs = easing
-        _refresh_points_kernel(
-            np.ascontiguousarray(points), np.ascontiguousarray(offset), idx, spec.kind,
-            spec.alpha, spec.tension, spec.continuity, spec.bias, spec.start, spec.end,
-            packed, table if use_table else np.zeros((1, 2), np.float32), use_table,
-            timed is not None, vertex_ids, start, end, float(frame), int(code),
-            float(power), breaks, coeffs, out)
+        # (the kernel checks the rows before it writes anything)
+        if not _refresh_points_kernel(
+                _contiguous(points, np.float64), _contiguous(offset, np.float64), idx,
+                spec.kind, spec.alpha, spec.tension, spec.continuity, spec.bias, spec.start,
+                spec.end, packed, table if use_table else _NO_TABLE, use_table,
+                timed is not None, vertex_ids, start, end, float(frame), int(code),
+                float(power), breaks, coeffs, out):
+            raise IndexError(out_of_range)
         return
+    if idx.min() < 0 or idx.max() >= n_curves:
+        raise IndexError(out_of_range)
     refresh(prepare_coefficients(points[idx] + offset, spec), idx, packed, table)
     if timed is not None:
         evaluate_timed(packed, idx, vertex_ids, start, end, frame, easing, table, out)
@@ -486,6 +500,9 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
     n_rows = rows.shape[0]
     n_points = points.shape[1]
     n_segments = packed.shape[0]
+    for r in range(n_rows):
+        if rows[r] < 0 or rows[r] >= points.shape[0]:
+            return False
     size = max(min(REFRESH_CHUNK, n_rows), 1)
     scratch = np.empty((size, n_points, 3))
     prepared = np.empty((size, n_segments, 4, 3))
@@ -546,6 +563,7 @@ def _refresh_points_kernel(points, offset, rows, kind, alpha, tension, continuit
                 if use_table:
                     u = _inverse(table, m, u)
                 _write_point(packed, m, u, out, vertex_ids[m])
+    return True
 
 
 # ---------------------------------------------------------------------------

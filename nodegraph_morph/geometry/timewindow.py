@@ -28,6 +28,9 @@ IndexArray = NDArray[np.int64]
 
 __all__ = ["WindowIndex", "effective_end", "normalised_time", "union_rows"]
 
+_NONE = np.zeros(0, dtype=np.int64)
+_NONE.flags.writeable = False
+
 DENSE_FRACTION = 1 / 16
 """Above this fraction of the element count a union is taken with a mask, not a sort."""
 
@@ -106,7 +109,7 @@ class WindowIndex:
         frame = float(frame)
         previous = self.frame
         if frame == previous:
-            return np.zeros(0, dtype=np.int64)
+            return _NONE
         by_start, starts, by_end, ends = self._orders()
         lo, hi = min(previous, frame), max(previous, frame)
         if frame > previous:  # forward: open at lo, plus lo <= start <= hi

@@ -49,6 +49,8 @@ from nodegraph_morph.registry import register
 from nodegraph_morph.types import CurveBlock, CurveSet, Mesh, OffsetCurveBlock, Timing
 
 LINEAR = Easing()
+_EMPTY = np.zeros(0, dtype=np.int64)
+_EMPTY.flags.writeable = False
 
 
 class _Block:
@@ -173,6 +175,7 @@ class CurveMorph(NodeType):
             raise ValueError(f"input 'curves': a curve moves vertex {int(vids.max())}, the "
                              f"source mesh has {n} vertices")
         self.vids = vids
+        self.vids_rising = bool(vids.size < 2 or (vids[1:] > vids[:-1]).all())
         self.owner = np.full(n, -1, dtype=np.int64)
         self.owner[vids] = np.arange(g)
         covered = self.owner >= 0
@@ -265,10 +268,8 @@ class CurveMorph(NodeType):
     def _update(self, sets: list[CurveSet], set_changes: list[Changes], source: Mesh,
                 timing: Timing | None, ctx: ComputeContext, samples: int | None) -> None:
         everything = False
-        curve_rows: list[np.ndarray] = []
         refreshed: list[tuple[_Block, np.ndarray]] = []
         for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
-            a = self.set_ranges[i][0]
             if s.blocks is not self.set_blocks[i]:  # a new tuple: the same structure
                 self.set_blocks[i] = s.blocks
             if c.is_none:
@@ -278,16 +279,8 @@ class CurveMorph(NodeType):
                 idx = np.arange(s.count, dtype=np.int64)
             else:
                 idx = c.indices
-            bounds = self.set_bounds[i]
-            cuts = np.searchsorted(idx, bounds)
-            for k in np.flatnonzero(np.diff(cuts)).tolist():
-                blk = self.blocks[a + k]
-                # refresh from this compute's block (rows that did not change read the
-                # same values from the one held before)
-                blk.block = s.blocks[k]
-                local = idx[cuts[k]:cuts[k + 1]] - bounds[k]
-                refreshed.append((blk, local))
-                curve_rows.append(local + blk.lo)
+            if idx.size:
+                self._hit_blocks(i, s, idx, refreshed)
         timing_rows, timing_verts = self._update_windows(timing, ctx)
         frame_rows = self.index.step(ctx.frame)
         # refreshed curves are evaluated in the same pass (all live: no duplicate vertices)
@@ -297,6 +290,11 @@ class CurveMorph(NodeType):
             timed = ((blk.block.vertex_ids, start[blk.lo:blk.hi], end[blk.lo:blk.hi],
                       ctx.frame, self.easing_arrays, self.out) if fused else None)
             blk.refresh(local, samples, timed)
+        if fused and not everything and not timing_rows.size and not frame_rows.size:
+            self._wrap(source)  # only curves changed (an edit): all done in the refresh
+            self._report_curves(refreshed, ctx)
+            return
+        curve_rows = [local + blk.lo for blk, local in refreshed]
         n_curves = self.vids.size
         rows = union_rows([*curve_rows, timing_rows, frame_rows], n_curves)
         if self.live is not None:
@@ -328,10 +326,50 @@ class CurveMorph(NodeType):
                 ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True))
         ctx.report_rows(int(rows.size))
 
+    def _hit_blocks(self, i: int, curve_set: CurveSet, idx: np.ndarray,
+                    hits: list[tuple[_Block, np.ndarray]]) -> None:
+        """Append ``(block state, its rows)`` for the blocks of set ``i`` that rows ``idx``
+        (sorted, not empty) fall in, pointing each at this compute's block (its rows that
+        did not change read the same values from the one held before)."""
+        first_block = self.set_ranges[i][0]
+        bounds = self.set_bounds[i]
+        first = int(bounds.searchsorted(idx[0], "right")) - 1
+        if first == int(bounds.searchsorted(idx[-1], "right")) - 1:  # one block (an edit)
+            lo = int(bounds[first])
+            parts = [(first, idx - lo if lo else idx)]
+        else:
+            cuts = np.searchsorted(idx, bounds)
+            parts = [(k, idx[cuts[k]:cuts[k + 1]] - bounds[k])
+                     for k in np.flatnonzero(np.diff(cuts)).tolist()]
+        for k, local in parts:
+            blk = self.blocks[first_block + k]
+            blk.block = curve_set.blocks[k]
+            hits.append((blk, local))
+
+    def _report_curves(self, refreshed: list[tuple[_Block, np.ndarray]],
+                       ctx: ComputeContext) -> None:
+        """Changes and row count when only the ``refreshed`` curves (all live) moved."""
+        count = sum(local.size for _, local in refreshed)
+        if count == self.vids.size:
+            moved = self.covered_ids
+        elif not refreshed:
+            moved = _EMPTY
+        else:
+            parts = [blk.block.vertex_ids[local] for blk, local in refreshed]
+            moved = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            if not self.vids_rising:  # (curve order is vertex order: sorted already)
+                moved = np.sort(moved)
+        if moved.size == self.owner.size:
+            ctx.set_changes("mesh", Changes.all())
+        else:
+            ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True,
+                                                 owned=moved is not self.covered_ids))
+        ctx.report_rows(count)
+
     def _update_windows(self, timing: Timing | None, ctx: ComputeContext
                         ) -> tuple[np.ndarray, np.ndarray]:
         """Apply timing changes; return the curve rows and the vertices whose window changed."""
-        empty = np.zeros(0, dtype=np.int64)
+        empty = _EMPTY
         if timing is None:
             s = ctx.settings
             if self.window_source == (s.frame_start, s.frame_end):
@@ -344,7 +382,7 @@ class CurveMorph(NodeType):
             return all_rows, np.arange(self.owner.size, dtype=np.int64)
         changes = ctx.input_changes("timing")
         easing = timing.easing if isinstance(timing.easing, Easing) else LINEAR
-        if changes.is_none and easing == self.easing:
+        if changes.is_none and (easing is self.easing or easing == self.easing):
             return empty, empty
         if changes.is_all or easing != self.easing:
             self.easing = easing

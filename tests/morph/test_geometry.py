@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -285,3 +287,20 @@ def test_refresh_points_matches_prepare_for_any_point_count(n_points):
     refresh_points(pts, offset, np.arange(130), spec, packed, table)
     assert np.array_equal(packed, expected)
     assert np.array_equal(table, arc_tables(expected, 4))
+
+
+@pytest.mark.parametrize("bad", [[0, 130], [-1, 3]])
+def test_refresh_points_refuses_rows_out_of_range_and_writes_nothing(bad):
+    from nodegraph_morph.geometry.morph_eval import refresh_points
+
+    pts = np.cumsum(np.random.default_rng(1).normal(size=(130, 4, 3)), axis=1)
+    spec = splines.make_spec("catmull-rom", 1, 4, alpha=0.5)
+    packed = pack(splines.prepare(pts, "catmull-rom", alpha=0.5).coefficients)
+    table = arc_tables(packed, 4)
+    before = packed.copy(), table.copy()
+    for disabled in (False, True):
+        with (numba_disabled() if disabled else contextlib.nullcontext(),
+              pytest.raises(IndexError, match="rows out of range")):
+            refresh_points(pts + 1.0, np.full((4, 3), -0.0), np.array(bad), spec, packed,
+                           table)
+        assert np.array_equal(packed, before[0]) and np.array_equal(table, before[1])
