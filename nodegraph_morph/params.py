@@ -198,7 +198,8 @@ class Param:
             raise ValueError("integer array values are too large")
         if self.dtype == "b" and arr.dtype.kind != "b":
             raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
-        arr = arr.astype(want, copy=False)
+        if arr.dtype != want:
+            arr = arr.astype(want)
         if self.dtype == "f" and not np.isfinite(arr).all():
             raise ValueError("array holds NaN or infinite values")
         if self.shape is not None:
@@ -213,7 +214,8 @@ class Param:
             or (self.maximum is not None and arr.max() > self.maximum)
         ):
             raise ValueError(f"array values must lie in {self.describe_range()}")
-        arr = np.ascontiguousarray(arr)
+        if not arr.flags.c_contiguous:
+            arr = np.ascontiguousarray(arr)
         arr.flags.writeable = False
         return arr
 
@@ -318,6 +320,8 @@ def thaw(value: Any) -> Any:
 
 def values_equal(a: Any, b: Any) -> bool:
     """Structural equality that understands numpy arrays nested in JSON-like values."""
+    if a is b and not isinstance(a, float):  # (param values are immutable; NaN != NaN)
+        return True
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)):
             return False

@@ -268,7 +268,7 @@ class CurveMorph(NodeType):
     def _update(self, sets: list[CurveSet], set_changes: list[Changes], source: Mesh,
                 timing: Timing | None, ctx: ComputeContext, samples: int | None) -> None:
         everything = False
-        refreshed: list[tuple[_Block, np.ndarray]] = []
+        refreshed: list[tuple[_Block, np.ndarray, tuple[int, int] | None]] = []
         for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
             if s.blocks is not self.set_blocks[i]:  # a new tuple: the same structure
                 self.set_blocks[i] = s.blocks
@@ -276,17 +276,15 @@ class CurveMorph(NodeType):
                 continue
             if c.is_all:
                 everything = True
-                idx = np.arange(s.count, dtype=np.int64)
+                self._hit_blocks(i, s, (0, s.count), refreshed)
             else:
-                idx = c.indices
-            if idx.size:
-                self._hit_blocks(i, s, idx, refreshed)
+                self._hit_blocks(i, s, c.bounds or c.indices, refreshed)
         timing_rows, timing_verts = self._update_windows(timing, ctx)
         frame_rows = self.index.step(ctx.frame)
         # refreshed curves are evaluated in the same pass (all live: no duplicate vertices)
         fused = self.live is None
         start, end = self.index.start, self.index.end
-        for blk, local in refreshed:
+        for blk, local, _ in refreshed:
             timed = ((blk.block.vertex_ids, start[blk.lo:blk.hi], end[blk.lo:blk.hi],
                       ctx.frame, self.easing_arrays, self.out) if fused else None)
             blk.refresh(local, samples, timed)
@@ -294,7 +292,7 @@ class CurveMorph(NodeType):
             self._wrap(source)  # only curves changed (an edit): all done in the refresh
             self._report_curves(refreshed, ctx)
             return
-        curve_rows = [local + blk.lo for blk, local in refreshed]
+        curve_rows = [local + blk.lo for blk, local, _ in refreshed]
         n_curves = self.vids.size
         rows = union_rows([*curve_rows, timing_rows, frame_rows], n_curves)
         if self.live is not None:
@@ -326,44 +324,62 @@ class CurveMorph(NodeType):
                 ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True))
         ctx.report_rows(int(rows.size))
 
-    def _hit_blocks(self, i: int, curve_set: CurveSet, idx: np.ndarray,
-                    hits: list[tuple[_Block, np.ndarray]]) -> None:
-        """Append ``(block state, its rows)`` for the blocks of set ``i`` that rows ``idx``
-        (sorted, not empty) fall in, pointing each at this compute's block (its rows that
-        did not change read the same values from the one held before)."""
+    def _hit_blocks(self, i: int, curve_set: CurveSet, rows: np.ndarray | tuple[int, int],
+                    hits: list[tuple[_Block, np.ndarray, tuple[int, int] | None]]) -> None:
+        """Append ``(block state, its rows, their span)`` for the blocks of set ``i`` that
+        ``rows`` fall in: sorted rows (not empty), or a span ``(start, stop)``, whose
+        blocks get spans too. Each block state is pointed at this compute's block (its
+        rows that did not change read the same values from the one held before)."""
         first_block = self.set_ranges[i][0]
         bounds = self.set_bounds[i]
-        first = int(bounds.searchsorted(idx[0], "right")) - 1
-        if first == int(bounds.searchsorted(idx[-1], "right")) - 1:  # one block (an edit)
-            lo = int(bounds[first])
-            parts = [(first, idx - lo if lo else idx)]
+        if isinstance(rows, tuple):
+            start, stop = rows
+            if stop <= start:
+                return
+            first = int(bounds.searchsorted(start, "right")) - 1
+            last = int(bounds.searchsorted(stop - 1, "right")) - 1
+            lows = bounds[first:last + 2].tolist()
+            parts = []
+            for k in range(first, last + 1):
+                a, b = max(start, lows[k - first]) - lows[k - first], min(
+                    stop, lows[k - first + 1]) - lows[k - first]
+                if b > a:
+                    parts.append((k, np.arange(a, b, dtype=np.int64), (a, b)))
         else:
-            cuts = np.searchsorted(idx, bounds)
-            parts = [(k, idx[cuts[k]:cuts[k + 1]] - bounds[k])
-                     for k in np.flatnonzero(np.diff(cuts)).tolist()]
-        for k, local in parts:
+            first = int(bounds.searchsorted(rows[0], "right")) - 1
+            if first == int(bounds.searchsorted(rows[-1], "right")) - 1:  # one block
+                lo = int(bounds[first])
+                parts = [(first, rows - lo if lo else rows, None)]
+            else:
+                cuts = np.searchsorted(rows, bounds)
+                parts = [(k, rows[cuts[k]:cuts[k + 1]] - bounds[k], None)
+                         for k in np.flatnonzero(np.diff(cuts)).tolist()]
+        for k, local, span in parts:
             blk = self.blocks[first_block + k]
             blk.block = curve_set.blocks[k]
-            hits.append((blk, local))
+            hits.append((blk, local, span))
 
-    def _report_curves(self, refreshed: list[tuple[_Block, np.ndarray]],
+    def _report_curves(self, refreshed: list[tuple[_Block, np.ndarray, tuple | None]],
                        ctx: ComputeContext) -> None:
         """Changes and row count when only the ``refreshed`` curves (all live) moved."""
-        count = sum(local.size for _, local in refreshed)
+        count = sum(local.size for _, local, _ in refreshed)
         if count == self.vids.size:
-            moved = self.covered_ids
+            moved = Changes.rows(self.covered_ids, assume_unique=True)
         elif not refreshed:
-            moved = _EMPTY
+            moved = Changes.none()
+        elif len(refreshed) == 1 and refreshed[0][2] is not None and self.vids_rising:
+            blk, _, (a, b) = refreshed[0]  # one run of curves: its vertices, if they are one
+            ids = blk.block.vertex_ids
+            first, last = int(ids[a]), int(ids[b - 1])
+            moved = (Changes.span(first, last + 1) if last - first == b - a - 1 else
+                     Changes.rows(ids[a:b], assume_unique=True))
         else:
-            parts = [blk.block.vertex_ids[local] for blk, local in refreshed]
-            moved = parts[0] if len(parts) == 1 else np.concatenate(parts)
+            parts = [blk.block.vertex_ids[local] for blk, local, _ in refreshed]
+            verts = parts[0] if len(parts) == 1 else np.concatenate(parts)
             if not self.vids_rising:  # (curve order is vertex order: sorted already)
-                moved = np.sort(moved)
-        if moved.size == self.owner.size:
-            ctx.set_changes("mesh", Changes.all())
-        else:
-            ctx.set_changes("mesh", Changes.rows(moved, assume_unique=True,
-                                                 owned=moved is not self.covered_ids))
+                verts = np.sort(verts)
+            moved = Changes.rows(verts, assume_unique=True, owned=True)
+        ctx.set_changes("mesh", Changes.all() if moved.count(0) == self.owner.size else moved)
         ctx.report_rows(count)
 
     def _update_windows(self, timing: Timing | None, ctx: ComputeContext

@@ -136,13 +136,9 @@ class Group(NodeType):
             ctx.set_changes("curves", Changes.all())
             ctx.report_rows(out.count)
         else:
-            rows = [np.arange(off, off + m.count, dtype=np.int64) if r is None else r + off
-                    for m, r, off in zip(members, member_rows, self.member_offsets, strict=True)
-                    if r is None or r.size]
-            idx = (rows[0] if len(rows) == 1 else np.concatenate(rows)) if rows else np.zeros(
-                0, np.int64)
-            ctx.set_changes("curves", Changes.rows(idx, assume_unique=True, owned=True))
-            ctx.report_rows(idx.size)
+            rows = _output_rows(members, member_rows, self.member_offsets)
+            ctx.set_changes("curves", rows)
+            ctx.report_rows(rows.count(out.count))
         return {"curves": out}
 
     # -- checks --------------------------------------------------------------------
@@ -230,11 +226,11 @@ class Group(NodeType):
         return all(flag for _, flag in kept)
 
     @staticmethod
-    def _member_rows(changes: list[Changes], full: bool) -> list[np.ndarray | None]:
-        """The changed rows of each member (sorted), None where all of them changed."""
+    def _member_rows(changes: list[Changes], full: bool) -> list[Changes | None]:
+        """The changed rows of each member, None where all of them changed."""
         if full:
             return [None] * len(changes)
-        return [None if c.is_all else c.indices for c in changes]
+        return [None if c.is_all else c for c in changes]
 
     # -- centroid ------------------------------------------------------------------
     def _block_points(self, block: CurveBlock, rows: slice, mode: str, n_ctrl: int
@@ -275,12 +271,12 @@ class Group(NodeType):
                 block.count, (n_ctrl, 3), local)
         return total
 
-    def _update_centroid(self, members: list[CurveSet], rows: list[np.ndarray], mode: str,
+    def _update_centroid(self, members: list[CurveSet], rows: list[Changes | None], mode: str,
                          n_ctrl: int, p: Any, reweigh: bool) -> bool:
         """Update the rest control curve; ``reweigh``: the sums or weighting may all have
         changed (a full compute, or param ``centroid``). Returns whether it moved."""
-        if not reweigh and self.rest is not None and not any(
-                r is None or r.size for r in rows):
+        if not reweigh and self.rest is not None and all(
+                r is not None and r.is_none for r in rows):
             return False  # no member row changed: neither did the centroid
         if self.sums is None:  # (after a full compute)
             self.sums = np.stack([self._member_sum(i, member, None, mode, n_ctrl)
@@ -288,8 +284,9 @@ class Group(NodeType):
         else:
             for i, member in enumerate(members):
                 local = rows[i]
-                if local is None or local.size:
-                    self.sums[i] = self._member_sum(i, member, local, mode, n_ctrl)
+                if local is None or not local.is_none:
+                    self.sums[i] = self._member_sum(
+                        i, member, None if local is None else local.indices, mode, n_ctrl)
         rest = _weighted_centroid(self.sums, self.counts, p["centroid"])
         rest_changed = self.rest is None or bool((rest != self.rest).any())
         rest.flags.writeable = False
@@ -309,7 +306,7 @@ class Group(NodeType):
                      "with small edits; choose an up across the curve")
 
     # -- applying the edit ---------------------------------------------------------
-    def _apply(self, members: list[CurveSet], rows: list[np.ndarray | None], mode: str,
+    def _apply(self, members: list[CurveSet], rows: list[Changes | None], mode: str,
                p: Any, all_rows: bool, node_id: str) -> None:
         """Apply the edit to the member rows that changed (``rows``: see _member_rows)."""
         if mode == "direct":
@@ -320,8 +317,7 @@ class Group(NodeType):
             self.maps = {}
         for i, member in enumerate(members):
             local = rows[i]
-            if local is None:
-                local = np.arange(member.count, dtype=np.int64)
+            local = np.arange(member.count, dtype=np.int64) if local is None else local.indices
             if local.size == 0:
                 continue
             cuts = np.searchsorted(local, member.offsets)
@@ -332,7 +328,7 @@ class Group(NodeType):
                 sel = as_slice(sel)
                 self.out_points[i][b][sel] = self._space(block.rows_points(sel), edited, p)
 
-    def _apply_direct(self, members: list[CurveSet], rows: list[np.ndarray | None],
+    def _apply_direct(self, members: list[CurveSet], rows: list[Changes | None],
                       all_rows: bool, node_id: str) -> None:
         """Wrap every member block whose rows (or whose block) changed in a new
         :class:`OffsetCurveBlock`: no point moves until a consumer reads it."""
@@ -342,13 +338,12 @@ class Group(NodeType):
             local = rows[i]
             # the member blocks wrapped at the last compute (None: wrap every block)
             before = None if all_rows or local is None else self.member_blocks[i]
-            if before is member.blocks and not local.size:
+            if before is member.blocks and local.is_none:
                 continue  # the same block objects, no row changed: the same wrapping
-            cuts = np.searchsorted(local, member.offsets) if before is not None and \
-                local.size else None
+            hits = range(0) if before is None or local.is_none else _blocks_hit(
+                member.offsets, local)
             for b, block in enumerate(member.blocks):
-                hit = cuts is not None and cuts[b] < cuts[b + 1]
-                if before is None or hit or before[b] is not block:
+                if before is None or b in hits or before[b] is not block:
                     self.offset_blocks[i][b] = OffsetCurveBlock(
                         block, offset, (*block.group_path, node_id))
                     self.blocks_changed = True
@@ -419,6 +414,41 @@ class Group(NodeType):
             getattr(self, "out_set", None), same_structure=not full)
         self.out_set = out
         return out
+
+
+def _blocks_hit(offsets: np.ndarray, rows: Changes) -> range | set[int]:
+    """Indices of the blocks (row ``offsets``, (B + 1,)) that changed ``rows`` fall in."""
+    span = rows.bounds
+    if span is not None:  # a run of rows: the blocks from the first one's to the last one's
+        return range(int(offsets.searchsorted(span[0], "right")) - 1,
+                     int(offsets.searchsorted(span[1] - 1, "right")))
+    cuts = np.searchsorted(rows.indices, offsets)
+    return set(np.flatnonzero(np.diff(cuts)).tolist())
+
+
+def _output_rows(members: list[CurveSet], rows: list[Changes | None], offsets: np.ndarray
+                 ) -> Changes:
+    """The group's changed rows from its members' (None: all of a member's rows), shifted
+    by the members' row ``offsets``: a span where they make one run."""
+    parts: list[Changes] = []
+    for member, local, off in zip(members, rows, offsets.tolist(), strict=True):
+        if local is None:
+            parts.append(Changes.span(off, off + member.count))
+        elif local.bounds is not None:
+            parts.append(Changes.span(local.bounds[0] + off, local.bounds[1] + off))
+        elif not local.is_none:
+            parts.append(Changes.rows(local.indices + off, assume_unique=True, owned=True))
+    parts = [c for c in parts if not c.is_none]
+    if not parts:
+        return Changes.none()
+    if len(parts) == 1:
+        return parts[0]
+    spans = [c.bounds for c in parts]
+    if all(b is not None for b in spans) and all(
+            spans[j][1] == spans[j + 1][0] for j in range(len(spans) - 1)):
+        return Changes.span(spans[0][0], spans[-1][1])
+    return Changes.rows(np.concatenate([c.indices for c in parts]), assume_unique=True,
+                        owned=True)
 
 
 def _centroid_of_sums(member_blocks: tuple[tuple[CurveBlock, ...], ...], counts: np.ndarray,
