@@ -2,8 +2,8 @@
 
 A :class:`Changes` is either *all rows* or a sorted array of unique row indices
 (possibly empty); a contiguous run of rows can be given as a span, whose index
-array is made only when someone asks for it. Rows are the rows of the value's primary per-element array:
-vertex indices for a :class:`~nodegraph_morph.types.Mesh`, a
+array is made only when someone asks for it. Rows are the rows of the value's
+primary per-element array: vertex indices for a :class:`~nodegraph_morph.types.Mesh`, a
 :class:`~nodegraph_morph.types.Timing` or a
 :class:`~nodegraph_morph.types.Selection`; curve indices for a
 :class:`~nodegraph_morph.types.CurveSet`.

@@ -115,6 +115,7 @@ class Evaluator:
         self._pending: dict[Link, Changes] = {}
         self._last_params: dict[str, Mapping[str, Any]] = {}
         self._last_params_object: dict[str, Any] = {}  # the (immutable) params last computed
+        self._param_delta: dict[str, tuple[Any, frozenset[str]]] = {}  # see params_changed
         self._last_frame: dict[str, float] = {}
         self.errors: dict[str, str] = {}
         self.warnings: dict[str, list[str]] = {}
@@ -127,13 +128,21 @@ class Evaluator:
 
     def node_removed(self, node_id: str) -> None:
         stores = (self._outputs, self._last_params, self._last_params_object, self._last_frame,
-                  self.errors, self.warnings)
+                  self._param_delta, self.errors, self.warnings)
         for store in stores:
             store.pop(node_id, None)
         self._dirty.discard(node_id)
         self._needs_full.discard(node_id)
 
-    def params_changed(self, node_id: str) -> None:
+    def params_changed(self, node_id: str, names: Any = None, before: Any = None,
+                       after: Any = None) -> None:
+        """Params of a node changed: ``names`` of those that differ between the params
+        objects ``before`` and ``after`` (when known), so that the next compute need not
+        compare them again if nothing else changed them in between."""
+        if names is not None and before is self._last_params_object.get(node_id):
+            self._param_delta[node_id] = (after, frozenset(names))
+        else:
+            self._param_delta.pop(node_id, None)
         self._mark_downstream(node_id)
 
     def params_rebased(self, node: Any, values: dict[str, Any]) -> None:
@@ -239,6 +248,8 @@ class Evaluator:
             changed = frozenset(params)
         elif self._last_params_object.get(node_id) is params:  # not set since: none changed
             changed = frozenset()
+        elif (delta := self._param_delta.get(node_id)) is not None and delta[0] is params:
+            changed = delta[1]  # one set_params since the last compute: its names
         else:
             changed = frozenset(
                 k for k in params if k not in previous or not values_equal(params[k], previous[k])
@@ -289,6 +300,7 @@ class Evaluator:
         for link in links_in:
             pending[link] = _NONE
         self._last_params[node_id] = params  # (immutable: kept, not copied)
+        self._param_delta.pop(node_id, None)
         self._last_params_object[node_id] = params
         self._last_frame[node_id] = self.frame
         self._dirty.discard(node_id)

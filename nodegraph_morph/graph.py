@@ -402,11 +402,12 @@ class Graph:
         with self.lock:
             n = self.node(node)
             new = self.validated_params(n.type, values, n.name, base=n.params)
-            if all(values_equal(new[k], n.params[k]) for k in values):
+            names = [k for k in values if not values_equal(new[k], n.params[k])]
+            if not names:
                 return
-            n._params = FrozenDict(new)
+            before, n._params = n.params, FrozenDict(new)
             self.revision += 1  # the topology is unchanged: keep the cached order
-            self._evaluator.params_changed(n.id)
+            self._evaluator.params_changed(n.id, names, before, n._params)
 
     def update_settings(self, **values: Any) -> None:
         """Change settings (``frame_start``, ``frame_end``, ``fps``, ``output``)."""

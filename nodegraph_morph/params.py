@@ -200,7 +200,7 @@ class Param:
             raise ValueError(f"expected {self._expected()}, got dtype {arr.dtype}")
         if arr.dtype != want:
             arr = arr.astype(want)
-        if self.dtype == "f" and not np.isfinite(arr).all():
+        if self.dtype == "f" and not _all_finite(arr):
             raise ValueError("array holds NaN or infinite values")
         if self.shape is not None:
             if arr.size == 0 and len(self.shape) > 1 and arr.ndim == 1:
@@ -318,6 +318,19 @@ def thaw(value: Any) -> Any:
     return value
 
 
+SMALL_ARRAY = 256
+"""Arrays up to this size are compared and checked element by element in Python: on a
+cold cache (after a large evaluation) that is several times faster than numpy's
+reductions, whose machinery must be brought back in first."""
+
+
+def _all_finite(arr: np.ndarray) -> bool:
+    """Whether every element of a float array is finite."""
+    if arr.size <= SMALL_ARRAY:
+        return all(map(math.isfinite, arr.ravel().tolist()))
+    return bool(np.isfinite(arr).all())
+
+
 def values_equal(a: Any, b: Any) -> bool:
     """Structural equality that understands numpy arrays nested in JSON-like values."""
     if a is b and not isinstance(a, float):  # (param values are immutable; NaN != NaN)
@@ -325,7 +338,11 @@ def values_equal(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)):
             return False
-        return a.dtype == b.dtype and a.shape == b.shape and bool((a == b).all())
+        if a.dtype != b.dtype or a.shape != b.shape:
+            return False
+        if a.size <= SMALL_ARRAY:  # element-wise ==, as numpy's (NaN unequal, -0.0 == 0.0)
+            return a.tolist() == b.tolist()
+        return bool((a == b).all())
     if isinstance(a, Mapping) and isinstance(b, Mapping):
         return a.keys() == b.keys() and all(values_equal(a[k], b[k]) for k in a)
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):

@@ -195,3 +195,48 @@ def test_mismatched_meshes_name_both_counts():
     g.connect(b, "mesh", m, "target")
     with pytest.raises(NodeComputeError, match="'source' has 16 vertices but 'target' has 25"):
         g.evaluate(m)
+
+
+
+def _recorder_graph():
+    """A graph of one node that records the params each compute is told have changed."""
+    from nodegraph_morph.node import NodeType, Output
+    from nodegraph_morph.params import Param
+    from nodegraph_morph.registry import register, unregister
+
+    seen: list[set[str]] = []
+
+    class Recorder(NodeType):
+        type_name = "testing.Recorder"
+        outputs = (Output("value", float),)
+        params = (Param("a", "array", np.zeros((2, 3)), dtype="f", shape=(None, 3)),
+                  Param("b", "float", 0.0))
+
+        def compute(self, ctx):
+            seen.append(set(ctx.changed_params))
+            return {"value": 0.0}
+
+    register(Recorder)
+    g = ngm.Graph()
+    g.add_node("testing.Recorder", name="r")
+    g.evaluate("r")
+    seen.clear()
+    return g, seen, lambda: unregister("testing.Recorder")
+
+
+@pytest.mark.parametrize("edits, computes", [
+    ([("a", [[1, 2, 3], [4, 5, 6]])], [{"a"}]),
+    ([("a", [[1, 2, 3], [4, 5, 6]]), ("b", 2.0)], [{"a", "b"}]),
+    ([("a", [[1, 2, 3], [4, 5, 6]]), ("a", [[1, 2, 3], [4, 5, 7]])], [{"a"}]),
+    ([("b", 2.0), ("b", 0.0)], [set()]),               # set and set back: none changed
+    ([("a", [[-0.0, 0, 0], [0, 0, 0]])], []),           # an equal value: nothing to compute
+])
+def test_a_compute_is_told_exactly_which_params_changed_since_the_last(edits, computes):
+    g, seen, done = _recorder_graph()
+    try:
+        for name, value in edits:
+            g.set_param("r", name, value)
+        g.evaluate("r")
+        assert seen == computes
+    finally:
+        done()
