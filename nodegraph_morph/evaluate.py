@@ -210,9 +210,9 @@ class Evaluator:
         stats = EvalStats(target=target_node.name, frame=self.frame)
         t_start = time.perf_counter()
         index = graph.upstream_index(target_node.id)
-        # the dirty ones (is_dirty), found with set operations, in upstream order
-        todo = sorted((self._dirty & index.keys()) | (index.keys() - self._outputs.keys()),
-                      key=index.__getitem__)
+        # the dirty ones, in upstream order (a node without outputs is always dirty: every
+        # path that drops outputs - node_added, reset, _fail - marks the node)
+        todo = sorted([n for n in self._dirty if n in index], key=index.__getitem__)
         try:
             for node_id in todo:
                 self._compute(node_id, stats)

@@ -358,6 +358,11 @@ class CurveSet:
         """(len(blocks) + 1,) row offset of each block; the last entry is the total."""
         return np.concatenate([[0], np.cumsum([b.count for b in self.blocks])]).astype(np.int64)
 
+    @cached_property
+    def offsets_list(self) -> list[int]:
+        """:attr:`offsets` as Python ints (for look-ups that need no array)."""
+        return self.offsets.tolist()
+
     def signature(self) -> tuple[Any, ...]:
         """Block structure (not point values); equal signatures mean rows line up.
 
@@ -377,7 +382,7 @@ class CurveSet:
         blocks again."""
         if (previous is not None and (same_structure or previous.blocks is self.blocks)
                 and previous.vertex_count == self.vertex_count):
-            for name in ("_signature", "offsets"):
+            for name in ("_signature", "offsets", "offsets_list"):
                 known = previous.__dict__.get(name)
                 if known is not None:
                     self.__dict__[name] = known

@@ -34,6 +34,7 @@ Incremental (each reported in ``ctx.report_rows`` and the output changes):
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from typing import Any
 
 import numpy as np
@@ -167,6 +168,7 @@ class CurveMorph(NodeType):
             [[0], np.cumsum([s.count for s in sets])[:-1]]).astype(np.int64)
         self.set_blocks = [s.blocks for s in sets]
         self.set_bounds = [np.asarray(s.offsets, dtype=np.int64) for s in sets]
+        self.set_bounds_list = [b.tolist() for b in self.set_bounds]
         self.block_starts = np.array([b.lo for b in self.blocks] + [g], dtype=np.int64)
         n = source.vertex_count
         vids = (np.concatenate([b.block.vertex_ids for b in self.blocks]).astype(np.int64)
@@ -336,15 +338,13 @@ class CurveMorph(NodeType):
             start, stop = rows
             if stop <= start:
                 return
-            first = int(bounds.searchsorted(start, "right")) - 1
-            last = int(bounds.searchsorted(stop - 1, "right")) - 1
-            lows = bounds[first:last + 2].tolist()
+            lows = self.set_bounds_list[i]  # (Python ints: no numpy call per edit)
+            first = bisect_right(lows, start) - 1
             parts = []
-            for k in range(first, last + 1):
-                a, b = max(start, lows[k - first]) - lows[k - first], min(
-                    stop, lows[k - first + 1]) - lows[k - first]
-                if b > a:
-                    parts.append((k, np.arange(a, b, dtype=np.int64), (a, b)))
+            for k in range(first, bisect_right(lows, stop - 1)):
+                a, b = max(start, lows[k]) - lows[k], min(stop, lows[k + 1]) - lows[k]
+                if b > a:  # the block's rows as a view of its row numbers
+                    parts.append((k, self.blocks[first_block + k].all_rows[a:b], (a, b)))
         else:
             first = int(bounds.searchsorted(rows[0], "right")) - 1
             if first == int(bounds.searchsorted(rows[-1], "right")) - 1:  # one block

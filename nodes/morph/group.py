@@ -37,6 +37,7 @@ show each group's curve before the edits of enclosing groups.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from functools import partial
 from itertools import chain
 from typing import Any
@@ -169,16 +170,19 @@ class Group(NodeType):
         known = getattr(self, "offsets_of", None)
         if known is not None and known[0] is edit and known[1] == n_ctrl:
             return known[2]
-        offsets = np.zeros((n_ctrl, 3))
-        if edit.shape[0] != 0:
-            if edit.shape[0] != n_ctrl - 2:
-                raise ValueError(f"param 'edit' has {edit.shape[0]} rows, expected "
-                                 f"{n_ctrl - 2} (the interior points of a {n_ctrl}-point "
-                                 "control curve) or none")
-            offsets[1:-1] = edit
+        if edit.shape[0] not in (0, n_ctrl - 2):
+            raise ValueError(f"param 'edit' has {edit.shape[0]} rows, expected "
+                             f"{n_ctrl - 2} (the interior points of a {n_ctrl}-point "
+                             "control curve) or none")
+        pinned = [0.0, 0.0, 0.0]
+        rows = [pinned, *(edit.tolist() if edit.shape[0] else [pinned] * (n_ctrl - 2)), pinned]
+        offsets = np.array(rows, dtype=np.float64).reshape(n_ctrl, 3)
         # x + (-0.0) == x bitwise for every x (signed zeros too): the pinned end
-        # points and unedited coordinates pass through unchanged.
-        self.offsets_of = (edit, n_ctrl, offsets, np.where(offsets == 0.0, -0.0, offsets))
+        # points and unedited coordinates pass through unchanged. (Built from Python
+        # floats: small numpy operations are slow on a cold cache.)
+        direct = np.array([[-0.0 if x == 0.0 else x for x in row] for row in rows],
+                          dtype=np.float64).reshape(n_ctrl, 3)
+        self.offsets_of = (edit, n_ctrl, offsets, direct)
         return offsets
 
     def _ids_moved(self, members: list[CurveSet], changes: list[Changes]) -> bool:
@@ -340,8 +344,7 @@ class Group(NodeType):
             before = None if all_rows or local is None else self.member_blocks[i]
             if before is member.blocks and local.is_none:
                 continue  # the same block objects, no row changed: the same wrapping
-            hits = range(0) if before is None or local.is_none else _blocks_hit(
-                member.offsets, local)
+            hits = range(0) if before is None or local.is_none else _blocks_hit(member, local)
             for b, block in enumerate(member.blocks):
                 if before is None or b in hits or before[b] is not block:
                     self.offset_blocks[i][b] = OffsetCurveBlock(
@@ -416,13 +419,13 @@ class Group(NodeType):
         return out
 
 
-def _blocks_hit(offsets: np.ndarray, rows: Changes) -> range | set[int]:
-    """Indices of the blocks (row ``offsets``, (B + 1,)) that changed ``rows`` fall in."""
+def _blocks_hit(member: CurveSet, rows: Changes) -> range | set[int]:
+    """Indices of the member's blocks that its changed ``rows`` fall in."""
     span = rows.bounds
     if span is not None:  # a run of rows: the blocks from the first one's to the last one's
-        return range(int(offsets.searchsorted(span[0], "right")) - 1,
-                     int(offsets.searchsorted(span[1] - 1, "right")))
-    cuts = np.searchsorted(rows.indices, offsets)
+        offsets = member.offsets_list
+        return range(bisect_right(offsets, span[0]) - 1, bisect_right(offsets, span[1] - 1))
+    cuts = np.searchsorted(rows.indices, member.offsets)
     return set(np.flatnonzero(np.diff(cuts)).tolist())
 
 
