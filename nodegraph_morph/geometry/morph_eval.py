@@ -47,6 +47,7 @@ from nodegraph_morph.geometry._backend import (
     prefetch_row,
 )
 from nodegraph_morph.geometry._hermite import (
+    KIND_BSPLINE,
     KIND_HERMITE,
     KNOT_EPSILON,
     MIN_CHORD,
@@ -57,7 +58,6 @@ from nodegraph_morph.geometry._hermite import (
     knot_interval,
     locate,
     prepare_coefficients,
-    segment_count,
     segment_weights,
 )
 from nodegraph_morph.geometry.easing import ease_array
@@ -67,12 +67,15 @@ IndexArray = NDArray[np.int64]
 
 NUMPY_CHUNK = 1 << 16
 
-__all__ = ["arc_tables", "evaluate_timed", "pack", "refresh", "refresh_points", "table_size"]
+__all__ = ["PointsRefresher", "arc_tables", "evaluate_timed", "pack", "refresh", "refresh_points",
+           "table_size"]
 
 REFRESH_CHUNK = 64
 """Curves per pass of :func:`refresh_points` (its scratch stays in L1)."""
 
 _NO_TABLE = np.zeros((1, 2), np.float32)
+_NO_BREAKS, _NO_COEFFS = np.zeros(1), np.zeros((1, 4))
+_NO_TIMES, _NO_OUT = np.zeros(0), np.zeros((0, 3))
 
 
 def _contiguous(array: ArrayLike, dtype: type) -> np.ndarray:
@@ -248,6 +251,8 @@ def refresh_points(
     curves kept in L1 and writes no temporary array: the same values, bit for
     bit, as ``prepare_coefficients(points[rows] + offset, spec)``, then
     :func:`refresh` and :func:`evaluate_timed` (which the numpy path runs).
+    A caller that refreshes the same ``packed`` and ``table`` again and again
+    keeps a :class:`PointsRefresher` instead (the same, checked once).
 
     Args:
         points: (M, n, 3) float64 control points of the block.
@@ -259,42 +264,73 @@ def refresh_points(
         packed: (segments, M, 4, 3) coefficients, written in place.
         table: (M, S) arc-length tables, written in place, or ``None``.
     """
-    idx = _contiguous(rows, np.int64)
-    if idx.size == 0:
-        return
-    n_curves, n_points = points.shape[:2]
-    out_of_range = "refresh_points: rows out of range, or packed not one row per curve"
-    if packed.shape[1] != n_curves:
-        raise IndexError(out_of_range)
-    if segment_count(spec.kind, n_points) != packed.shape[0] or offset.shape != (n_points, 3):
-        raise ValueError("refresh_points: points, offset and packed segments do not match")
-    if max(spec.tension.shape[0], spec.continuity.shape[0], spec.bias.shape[0]) > 1:
-        raise ValueError("refresh_points: tension, continuity and bias must not vary per curve")
-    if timed is not None:
-        vertex_ids, start, end, frame, easing, out = timed
-        _check_per_curve(n_curves, vertex_ids, start, end)
-    if numba_enabled():
-        use_table = table is not None
+    PointsRefresher(spec, packed, table)(points, offset, rows, timed)
+
+
+_OUT_OF_RANGE = "refresh_points: rows out of range, or packed not one row per curve"
+
+
+class PointsRefresher:
+    """:func:`refresh_points` into one ``packed`` and ``table`` with one ``spec``.
+
+    Those are checked once, here; each call checks the points, the offset and the
+    timing it is given (the compiled kernel checks the rows before it writes), so a
+    refresh of a few curves costs little besides the kernel.
+    """
+
+    __slots__ = ("n_points", "packed", "spec", "static", "table")
+
+    def __init__(self, spec: CurveSpec, packed: FloatArray,
+                 table: NDArray[np.floating] | None) -> None:
+        if max(spec.tension.shape[0], spec.continuity.shape[0], spec.bias.shape[0]) > 1:
+            raise ValueError("refresh_points: tension, continuity and bias must not vary per "
+                             "curve")
+        n_segments = packed.shape[0]
+        self.n_points = n_segments - 1 if spec.kind == KIND_BSPLINE else n_segments + 1
+        self.spec, self.packed, self.table = spec, packed, table
+        self.static = (spec.kind, spec.alpha, spec.tension, spec.continuity, spec.bias,
+                       spec.start, spec.end, packed,
+                       table if table is not None else _NO_TABLE, table is not None)
+
+    def __call__(self, points: FloatArray, offset: FloatArray, rows: IndexArray,
+                 timed: tuple | None = None) -> None:
+        """Refresh curves ``rows`` (see :func:`refresh_points` for the arguments)."""
+        idx = _contiguous(rows, np.int64)
+        if idx.size == 0:
+            return
+        n_curves, n_points = points.shape[:2]
+        if self.packed.shape[1] != n_curves:
+            raise IndexError(_OUT_OF_RANGE)
+        if n_points != self.n_points or offset.shape != (n_points, 3):
+            raise ValueError("refresh_points: points, offset and packed segments do not match")
+        if timed is not None:
+            vertex_ids, start, end, frame, easing, out = timed
+            _check_per_curve(n_curves, vertex_ids, start, end)
+        if not numba_enabled():
+            self._numpy(points, offset, idx, timed)
+            return
         if timed is None:
-            code, power, breaks, coeffs = 0, 1.0, np.zeros(1), np.zeros((1, 4))
-            vertex_ids, start, end, frame, out = idx, np.zeros(0), np.zeros(0), 0.0, np.zeros(
-                (0, 3))
+            code, power, breaks, coeffs = 0, 1.0, _NO_BREAKS, _NO_COEFFS
+            vertex_ids, start, end, frame, out = idx, _NO_TIMES, _NO_TIMES, 0.0, _NO_OUT
         else:  # (the easing's arrays: contiguous float64 from Easing.kernel_arrays)
             code, power, breaks, coeffs = easing
         # (the kernel checks the rows before it writes anything)
         if not _refresh_points_kernel(
                 _contiguous(points, np.float64), _contiguous(offset, np.float64), idx,
-                spec.kind, spec.alpha, spec.tension, spec.continuity, spec.bias, spec.start,
-                spec.end, packed, table if use_table else _NO_TABLE, use_table,
-                timed is not None, vertex_ids, start, end, float(frame), int(code),
-                float(power), breaks, coeffs, out):
-            raise IndexError(out_of_range)
-        return
-    if idx.min() < 0 or idx.max() >= n_curves:
-        raise IndexError(out_of_range)
-    refresh(prepare_coefficients(points[idx] + offset, spec), idx, packed, table)
-    if timed is not None:
-        evaluate_timed(packed, idx, vertex_ids, start, end, frame, easing, table, out)
+                *self.static, timed is not None, vertex_ids, start, end, float(frame),
+                int(code), float(power), breaks, coeffs, out):
+            raise IndexError(_OUT_OF_RANGE)
+
+    def _numpy(self, points: FloatArray, offset: FloatArray, idx: IndexArray,
+               timed: tuple | None) -> None:
+        n_curves = points.shape[0]
+        spec, packed, table = self.spec, self.packed, self.table
+        if idx.min() < 0 or idx.max() >= n_curves:
+            raise IndexError(_OUT_OF_RANGE)
+        refresh(prepare_coefficients(points[idx] + offset, spec), idx, packed, table)
+        if timed is not None:
+            vertex_ids, start, end, frame, easing, out = timed
+            evaluate_timed(packed, idx, vertex_ids, start, end, frame, easing, table, out)
 
 
 @jit

@@ -42,7 +42,7 @@ import numpy as np
 from nodegraph_morph.changes import Changes
 from nodegraph_morph.geometry import splines
 from nodegraph_morph.geometry.easing import Easing
-from nodegraph_morph.geometry.morph_eval import evaluate_timed, refresh_points, table_size
+from nodegraph_morph.geometry.morph_eval import PointsRefresher, evaluate_timed, table_size
 from nodegraph_morph.geometry.timewindow import WindowIndex, union_rows
 from nodegraph_morph.node import ComputeContext, Input, NodeType, Output
 from nodegraph_morph.params import Param
@@ -57,7 +57,8 @@ _EMPTY.flags.writeable = False
 class _Block:
     """Evaluation state of one curve block: packed coefficients, tables, rows."""
 
-    __slots__ = ("all_rows", "block", "hi", "lo", "no_offset", "packed", "spec", "table")
+    __slots__ = ("all_rows", "block", "hi", "lo", "no_offset", "packed", "refresher", "spec",
+                 "table")
 
     def __init__(self, block: CurveBlock, lo: int, samples: int | None) -> None:
         self.block = block
@@ -71,18 +72,17 @@ class _Block:
         self.packed = np.empty((n_segments, block.count, 4, 3))
         self.table = None if samples is None else np.empty(
             (block.count, table_size(n_segments, samples)), np.float32)
-        self.refresh(self.all_rows, samples, None)
+        self.refresher = PointsRefresher(self.spec, self.packed, self.table)
+        self.refresh(self.all_rows, None)
 
-    def refresh(self, local: np.ndarray, samples: int | None, timed: tuple | None) -> None:
+    def refresh(self, local: np.ndarray, timed: tuple | None) -> None:
         """Re-prepare curves ``local`` (block rows) from the block's current points and,
         with ``timed`` (see :func:`refresh_points`), write their positions too."""
         b = self.block
         if isinstance(b, OffsetCurveBlock):  # read the base rows, add the offset on the fly
-            points, offset = b.base.points, b.offset
+            self.refresher(b.base.points, b.offset, local, timed)
         else:
-            points, offset = b.points, self.no_offset
-        refresh_points(points, offset, local, self.spec, self.packed,
-                       self.table if samples is not None else None, timed)
+            self.refresher(b.points, self.no_offset, local, timed)
 
 
 @register
@@ -123,7 +123,7 @@ class CurveMorph(NodeType):
             ctx.set_changes("mesh", Changes.all())
             ctx.report_rows(int(self.live_rows.size))
         else:
-            self._update(sets, set_changes, source, timing, ctx, samples)
+            self._update(sets, set_changes, source, timing, ctx)
         return {"mesh": self.mesh}
 
     # -- inputs --------------------------------------------------------------------
@@ -268,7 +268,7 @@ class CurveMorph(NodeType):
 
     # -- incremental update --------------------------------------------------------
     def _update(self, sets: list[CurveSet], set_changes: list[Changes], source: Mesh,
-                timing: Timing | None, ctx: ComputeContext, samples: int | None) -> None:
+                timing: Timing | None, ctx: ComputeContext) -> None:
         everything = False
         refreshed: list[tuple[_Block, np.ndarray, tuple[int, int] | None]] = []
         for i, (s, c) in enumerate(zip(sets, set_changes, strict=True)):
@@ -289,7 +289,7 @@ class CurveMorph(NodeType):
         for blk, local, _ in refreshed:
             timed = ((blk.block.vertex_ids, start[blk.lo:blk.hi], end[blk.lo:blk.hi],
                       ctx.frame, self.easing_arrays, self.out) if fused else None)
-            blk.refresh(local, samples, timed)
+            blk.refresh(local, timed)
         if fused and not everything and not timing_rows.size and not frame_rows.size:
             self._wrap(source)  # only curves changed (an edit): all done in the refresh
             self._report_curves(refreshed, ctx)
