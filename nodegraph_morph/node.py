@@ -117,7 +117,11 @@ class NodeType:
 
     @classmethod
     def param(cls, name: str) -> Param | None:
-        return next((p for p in cls.params if p.name == name), None)
+        index = cls.__dict__.get("_param_index")
+        if index is None or index[0] is not cls.params:  # (built per class, on first use)
+            index = (cls.params, {p.name: p for p in cls.params})
+            cls._param_index = index
+        return index[1].get(name)
 
     @classmethod
     def default_params(cls) -> dict[str, Any]:
