@@ -40,7 +40,9 @@ def report(
     """Print one benchmark line: label, milliseconds, ratio to the baseline, target."""
     line = f"{label:<58s} {ms:10.2f} ms"
     if baseline_ms is not None and baseline_ms > 0:
-        line += f"   x{ms / baseline_ms:6.2f} of {baseline_label} ({baseline_ms:.2f} ms)"
+        ratio = ms / baseline_ms  # (three digits below 0.1, where targets like 0.05 live)
+        shown = f"{ratio:6.3f}" if ratio < 0.1 else f"{ratio:6.2f}"
+        line += f"   x{shown} of {baseline_label} ({baseline_ms:.2f} ms)"
     if target:
         line += f"   [target {target}]"
     print(line, flush=True)
