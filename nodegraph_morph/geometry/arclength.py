@@ -21,7 +21,10 @@ interpolant of the node values and of the exact speeds at the interval ends
 anyway), with the slopes limited so the cubic is monotone, and solves it from
 an inverse-cubic guess with one safeguarded Newton step. Inverting the
 *forward* map this way stays accurate where the curve moves slowly (the
-inverse map is singular there).
+inverse map is singular there). Where the cubic is nearly flat at an end (the
+curve almost stops at a table node, as next to a repeated control point) one
+step is not enough, so those rare intervals are solved to rounding by a
+bracketed Newton iteration (``_solve_exact``).
 
 Guarantees: fractions are clipped to [0, 1]; ``f = 0`` gives ``u = 0`` and
 ``f = 1`` gives ``u = 1`` exactly (so constant-speed evaluation hits the end
@@ -408,6 +411,9 @@ def _bucket_kernel(fractions, starts, index):  # pragma: no cover - compiled
 
 
 _TINY_SLOPE = 1e-300
+_EXACT_STEPS = 100
+"""Iterations :func:`_solve_exact` allows (Newton converges in a few; bisection halves
+the bracket each step, so 100 reach the rounding of t however flat the cubic)."""
 
 
 @jitable
@@ -470,6 +476,41 @@ def _solve_interval_numpy(
 
 
 @jitable
+def _solve_exact(goal: float, t: float, rise: float, m0: float, m1: float) -> float:
+    """t in [0, 1] where the monotone cubic reaches ``goal``, to rounding: Newton steps
+    from ``t`` kept inside a shrinking bracket (bisection where a step would leave it).
+
+    For *steep* intervals: those whose length cubic is nearly flat at an end (an end
+    slope below a third of the mean, ``3 m < rise``), where the inverse is steep and
+    the inverse-cubic guess clamps its slope. There one Newton step from the guess is
+    not enough, and whether it is taken can change between nearby fractions, which
+    made the lookup step backwards; converged, the result is monotone in ``goal``.
+    Such intervals are rare on smooth curves (0.05% of random queries on the
+    benchmark's random-walk curves) and come with repeated control points.
+    """
+    low = 0.0
+    high = 1.0
+    t = _between(t, 0.0, 1.0)
+    for _ in range(_EXACT_STEPS):
+        residual = _cubic_value(t, rise, m0, m1) - goal
+        if residual == 0.0:
+            return t
+        if residual > 0.0:
+            high = t
+        else:
+            low = t
+        if not high > low:
+            break
+        slope = _cubic_slope(t, rise, m0, m1)
+        step = t - residual / slope if slope > 0.0 else low - 1.0
+        nxt = step if low < step < high else 0.5 * (low + high)
+        if nxt == t or nxt <= low or nxt >= high:
+            break
+        t = nxt
+    return t
+
+
+@jitable
 def _speed_weights(s: float) -> tuple[float, float, float]:
     """Weights of (chord, m0, m1) in dp/ds at local parameter s."""
     t = 1.0 - s
@@ -480,6 +521,29 @@ def _speed_weights(s: float) -> tuple[float, float, float]:
 def _clamp_slope(slope: float, rise: float) -> float:
     """Limit an end slope to [0, 3 rise], which keeps the cubic monotone."""
     return _between(slope, 0.0, 3.0 * rise)
+
+
+@jit
+def _steep_parameter(node, segment, goal, rise, length, p0, m0_vector, p1, m1_vector,
+                     per_segment, step, intervals):  # pragma: no cover - compiled
+    """u of a query in a steep interval (:func:`_solve_exact`): the slopes of the compiled
+    lookup's pass 2, recomputed, and :func:`_solve_exact` from the same first guess."""
+    local_node = node - segment * per_segment
+    ws0, ws1, ws2 = _speed_weights(local_node * step)
+    we0, we1, we2 = _speed_weights((local_node + 1.0) * step)
+    start_sq = 0.0
+    stop_sq = 0.0
+    for k in range(p0.shape[0]):
+        chord = p1[k] - p0[k]
+        v_start = (ws0 * chord + ws1 * m0_vector[k]) + ws2 * m1_vector[k]
+        v_stop = (we0 * chord + we1 * m0_vector[k]) + we2 * m1_vector[k]
+        start_sq += v_start * v_start
+        stop_sq += v_stop * v_stop
+    per_length = step / length
+    m0 = _clamp_slope(np.sqrt(start_sq) * per_length, rise)
+    m1 = _clamp_slope(np.sqrt(stop_sq) * per_length, rise)
+    t = _solve_exact(goal, _inverse_guess(goal, rise, m0, m1), rise, m0, m1)
+    return (node + t) / intervals
 
 
 @functools.cache
@@ -600,6 +664,7 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                 u = (node_of[c] + (t + keep * (candidate - t))) / intervals
                 # the end cases (a NaN fraction is handled in pass 3)
                 f = f_of[c]
+
                 u = 1.0 if f >= 1.0 else u
                 u = 0.0 if f <= 0.0 else u
                 u = u if length > 0.0 else _between(f, 0.0, 1.0)
@@ -613,14 +678,22 @@ def _inverse_kernel(dim: int) -> Callable[..., None]:
                 w_chord = s * s * (3.0 - 2.0 * s) if lower else -(q * q * (3.0 - 2.0 * q))
                 w0 = s * q * q
                 w1 = -(s * s * q)
-                elsewhere[c] = 0.0 if i == segment_of[c] else 1.0
+                # 1.0: evaluate in another segment; 2.0: a steep interval, solved
+                # again in pass 3 (a select into this store: a new one stops vectorising)
+                where = 0.0 if i == segment_of[c] else 1.0
+                elsewhere[c] = 2.0 if 3.0 * (m0 if m0 < m1 else m1) < up else where
                 for k in range(dim):
                     p0, p1 = start_point[k, c], end_point[k, c]
                     value = (w_chord * (p1 - p0) + w0 * tangent0[k, c]) + w1 * tangent1[k, c]
                     point[k, c] = (p0 if lower else p1) + value
-            for c in range(count):  # 3: NaN queries, other segments, writes
+            for c in range(count):  # 3: steep intervals, NaN queries, other segments, writes
                 q = first + c
                 f = f_of[c]
+                if elsewhere[c] == 2.0 and 0.0 < f < 1.0 and length_of[c] > 0.0:
+                    u_of[c] = _steep_parameter(  # solved exactly, evaluated as elsewhere
+                        node_of[c], segment_of[c], goal[c], rise[c], length_of[c],
+                        start_point[:, c], tangent0[:, c], end_point[:, c], tangent1[:, c],
+                        per_segment, step, intervals)
                 if not positions:
                     out[q, 0] = f if f != f else u_of[c]
                 elif elsewhere[c] != 0.0 or f != f:
@@ -677,7 +750,13 @@ def _parameters_numpy(
     limit = 3.0 * rise
     m0 = np.minimum(np.maximum(speeds[0] * scale, 0.0), limit)
     m1 = np.minimum(np.maximum(speeds[1] * scale, 0.0), limit)
-    t = _solve_interval_numpy(fraction - start_fraction, rise, m0, m1)
+    goal = fraction - start_fraction
+    t = _solve_interval_numpy(goal, rise, m0, m1)
+    steep = (rise > 0.0) & ((3.0 * m0 < rise) | (3.0 * m1 < rise)) & (fraction > 0.0) & (
+        fraction < 1.0)
+    for index in zip(*np.nonzero(steep), strict=True):  # (rare: a scalar solve each)
+        g, r, a, b = (float(x[index]) for x in (goal, rise, m0, m1))
+        t[index] = _solve_exact(g, _inverse_guess(g, r, a, b), r, a, b)
     u = (node + t) / intervals
     u = np.where(fraction >= 1.0, 1.0, u)
     u = np.where(fraction <= 0.0, 0.0, u)

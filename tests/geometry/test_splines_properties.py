@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 from _geometry_testing import ALL_KINDS, SHAPES
 from hypothesis import HealthCheck, given, settings
@@ -119,3 +121,19 @@ def test_constant_speed_lookup_is_monotone_with_exact_ends(points, kind_shape, f
     assert np.array_equal(positions[:, -1], points[:, -1])
     with _backend.numba_disabled():
         np.testing.assert_allclose(table.parameter_at(f), u, rtol=0, atol=1e-12)
+
+
+def test_constant_speed_lookup_never_steps_back_next_to_a_repeated_point():
+    """A repeated control point makes the curve stop at a table node: the length is
+    nearly flat there, and tiny fractions once mapped to parameters out of order."""
+    points = np.array([[[1.0, 1.0], [1.0, 1.0], [0.0, 1.0]]])
+    prepared = spl.prepare(points, "catmull-rom", alpha=0.5)
+    table = arc_length_table(prepared, intervals_per_segment=4)
+    f = np.array([[0.0, 1e-9, 5.960464477539063e-08, 1e-6, 1e-3, 0.5, 1.0]])
+    for disabled in (False, True):
+        with _backend.numba_disabled() if disabled else contextlib.nullcontext():
+            u = table.parameter_at(f)
+        assert np.all(np.diff(u, axis=1) >= 0.0), u
+        assert u[0, 0] == 0.0 and u[0, -1] == 1.0
+    reached = table.length_at(u) / table.total[:, None]  # and the lengths are right
+    np.testing.assert_allclose(reached, f, rtol=0, atol=1e-6)
