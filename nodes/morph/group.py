@@ -370,6 +370,47 @@ class Group(NodeType):
         return res
 
     # -- output --------------------------------------------------------------------
+    def _member_controls(self, members: list[CurveSet], node_id: str
+                         ) -> dict[str, ControlCurve]:
+        """The members' control curves with this group on their path (a new dict).
+
+        Control curves are immutable values: a member's unchanged ones keep their
+        wrapping, and when the members' groups stay the same, the merged dict of the
+        last compute is copied and only the changed members' entries replaced.
+        """
+        by_member = getattr(self, "wrapped_by_member", {})
+        fresh: dict[int, tuple[Any, dict[str, ControlCurve]]] = {}
+        changed_parts: list[dict[str, ControlCurve]] = []
+        same_keys = len(by_member) == len(members)
+        for i, member in enumerate(members):
+            old_controls, old_part = by_member.get(i, ({}, {}))
+            if old_controls is member.controls:
+                fresh[i] = (old_controls, old_part)
+                continue
+            part = {}
+            for gid, ctrl in member.controls.items():
+                if old_controls.get(gid) is ctrl:
+                    part[gid] = old_part[gid]
+                else:  # (a lazy curve stays lazy)
+                    part[gid] = ctrl.with_parent((*ctrl.parent_path, node_id))
+            fresh[i] = (member.controls, part)
+            changed_parts.append(part)
+            same_keys = same_keys and part.keys() == old_part.keys()
+        self.wrapped_by_member = fresh
+        merged = getattr(self, "merged_controls", None)
+        if merged is not None and same_keys and self.merged_unique:
+            merged = dict(merged)  # (the same keys in the same order: replace the changed)
+            for part in changed_parts:
+                merged.update(part)
+        else:
+            merged = {}
+            for i in range(len(members)):
+                merged.update(fresh[i][1])
+            # (a group reached through two members: the later one wins, so rebuild)
+            self.merged_unique = len(merged) == sum(len(fresh[i][1]) for i in fresh)
+        self.merged_controls = merged
+        return dict(merged)
+
     def _output(self, members: list[CurveSet], node_id: str, mode: str, kind: str,
                 full: bool, lazy: tuple[str, int] | None) -> CurveSet:
         """The output curve set; ``lazy``: (weighting, point count) of a control curve
@@ -383,25 +424,7 @@ class Group(NodeType):
                            (*block.group_path, node_id), block.origin)
                 for i, member in enumerate(members) for b, block in enumerate(member.blocks))
         blocks = self.out_blocks
-        controls: dict[str, ControlCurve] = {}
-        by_member = getattr(self, "wrapped_by_member", {})
-        fresh: dict[int, tuple[Any, dict[str, ControlCurve]]] = {}
-        for i, member in enumerate(members):
-            # the member's control curves with this group on their path; the member's
-            # unchanged ones (control curves are immutable values) keep their wrapping
-            old_controls, old_part = by_member.get(i, ({}, {}))
-            if old_controls is member.controls:
-                part = old_part
-            else:
-                part = {}
-                for gid, ctrl in member.controls.items():
-                    if old_controls.get(gid) is ctrl:
-                        part[gid] = old_part[gid]
-                    else:  # (a lazy curve stays lazy)
-                        part[gid] = ctrl.with_parent((*ctrl.parent_path, node_id))
-            fresh[i] = (member.controls, part)
-            controls.update(part)
-        self.wrapped_by_member = fresh
+        controls = self._member_controls(members, node_id)
         if lazy is not None:
             compute = partial(_centroid_of_sums, tuple(m.blocks for m in members),
                               self.counts, lazy[0], lazy[1], self.edit)
