@@ -11,8 +11,11 @@ the edited control curve is ``rest + offsets``. Members receive the edit:
     one member recomputes only that member's rows. The output blocks are
     :class:`~nodegraph_morph.types.OffsetCurveBlock` s (the member's curves and
     one offset, added up over nested groups), so an edit moves no point data
-    until a consumer reads it, and the centroid comes from the members' point
-    sums (``CurveBlock.sums``) where they keep them.
+    until a consumer reads it. Where the members keep point sums
+    (``CurveBlock.sums``) the control curve is a
+    :class:`~nodegraph_morph.types.LazyControlCurve`, its centroid computed from
+    those sums when first read (by a display); otherwise it is kept up to date
+    incrementally as in space mode.
 ``space``
     member curves are expressed in the rotation-minimising frames of the rest
     control curve and placed in the frames of the edited one
