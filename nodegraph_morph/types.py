@@ -302,10 +302,16 @@ class LazyControlCurve(ControlCurve):
                              _cell=_cell if _cell is not None else [compute, None])
 
     def _values(self) -> tuple[np.ndarray, np.ndarray]:
-        cell = self.__dict__["_cell"]
-        if cell[1] is None:
-            cell[1], cell[0] = cell[0](), None
-        return cell[1]
+        cell = self.__dict__["_cell"]  # [compute (dropped once run), (points, rest)]
+        value = cell[1]
+        if value is None:
+            compute = cell[0]
+            if compute is None:  # another thread has just computed it (value set first)
+                return cell[1]
+            value = compute()  # (two threads at once compute the same twice: harmless)
+            cell[1] = value
+            cell[0] = None
+        return value
 
     @property
     def points(self) -> np.ndarray:  # type: ignore[override]
