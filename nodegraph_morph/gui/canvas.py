@@ -40,6 +40,9 @@ from nodegraph_morph.params import Param
 
 __all__ = ["Canvas", "canvas_node_class", "engine_description", "param_summary", "prop_name"]
 
+READABLE_NODE_WIDTH = 80.0
+"""Screen pixels a fitted view keeps the narrowest node at, at least (see Canvas.fit)."""
+
 PROP_PREFIX = "param:"
 DISPLAY_COLOR = QtGui.QColor(70, 160, 255)
 ERROR_COLOR = QtGui.QColor(235, 60, 50)
@@ -704,10 +707,27 @@ class Canvas(QObject):
         return ports[port].view
 
     def fit(self) -> None:
-        """Zoom the canvas to show every node."""
+        """Zoom the canvas to show every node, but not so far out that their titles go.
+
+        NodeGraphQt draws a node narrower than 70 screen pixels as a plain box (its
+        proxy mode). When fitting the whole graph would draw a node narrower than
+        ``READABLE_NODE_WIDTH``, the view zooms in on the middle of the graph until it
+        is that wide: the titles can be read, and the rest is a pan away.
+        """
         nodes = self._ng.all_nodes()
-        if nodes:
-            self.viewer.zoom_to_nodes([n.view for n in nodes])
+        if not nodes:
+            return
+        views = [n.view for n in nodes]
+        self.viewer.zoom_to_nodes(views)
+        narrowest = min(v.boundingRect().width() for v in views) * self.viewer.transform().m11()
+        if 0.0 < narrowest < READABLE_NODE_WIDTH:
+            factor = READABLE_NODE_WIDTH / narrowest
+            self.viewer.scale(factor, factor)
+
+    def node_width_on_screen(self, engine_id: str) -> float:
+        """Width in screen pixels at which the node is drawn (for tests and tools)."""
+        view = self._by_engine[engine_id].view
+        return view.boundingRect().width() * self.viewer.transform().m11()
 
 
 def _escape(text: str) -> str:

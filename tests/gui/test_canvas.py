@@ -307,3 +307,31 @@ def test_a_bad_file_is_reported_and_the_current_graph_stays(window, prompts, tmp
     assert state(window.document.graph) == before
     assert window.document.path == example_path
     _in_sync(window)
+
+
+def _widths(window):
+    return [window.canvas.node_width_on_screen(n.id) for n in window.document.graph.nodes]
+
+
+def test_fitting_a_large_graph_in_a_narrow_panel_keeps_node_titles_readable(shown, qtbot,
+                                                                            graphs_dir):
+    from nodegraph_morph.gui.canvas import READABLE_NODE_WIDTH
+
+    shown.resize(900, 700)  # a graph panel of a few hundred pixels
+    assert shown.open_graph(graphs_dir / "ict_jaw_morph.json")
+    shown.canvas.fit()
+    widths = _widths(shown)
+    assert min(widths) >= READABLE_NODE_WIDTH - 0.5  # titled (NodeGraphQt boxes < 70 px)
+
+
+def test_fitting_a_small_graph_shows_all_of_it_at_its_natural_size(shown, example_path):
+    from nodegraph_morph.gui.canvas import READABLE_NODE_WIDTH
+
+    shown.resize(1600, 1000)
+    assert shown.open_graph(example_path)
+    shown.canvas.fit()
+    assert min(_widths(shown)) >= READABLE_NODE_WIDTH
+    viewer = shown.canvas.viewer
+    visible = viewer.mapToScene(viewer.viewport().rect()).boundingRect()
+    for node in shown.canvas._ng.all_nodes():
+        assert visible.contains(node.view.sceneBoundingRect())
