@@ -113,8 +113,8 @@ class Evaluator:
         self._dirty: set[str] = set()
         self._needs_full: set[str] = set()
         self._pending: dict[Link, Changes] = {}
+        # the (immutable) params object each node last computed with
         self._last_params: dict[str, Mapping[str, Any]] = {}
-        self._last_params_object: dict[str, Any] = {}  # the (immutable) params last computed
         self._param_delta: dict[str, tuple[Any, frozenset[str]]] = {}  # see params_changed
         self._last_frame: dict[str, float] = {}
         self.errors: dict[str, str] = {}
@@ -127,8 +127,8 @@ class Evaluator:
         self._needs_full.add(node_id)
 
     def node_removed(self, node_id: str) -> None:
-        stores = (self._outputs, self._last_params, self._last_params_object, self._last_frame,
-                  self._param_delta, self.errors, self.warnings)
+        stores = (self._outputs, self._last_params, self._last_frame, self._param_delta,
+                  self.errors, self.warnings)
         for store in stores:
             store.pop(node_id, None)
         self._dirty.discard(node_id)
@@ -139,7 +139,7 @@ class Evaluator:
         """Params of a node changed: ``names`` of those that differ between the params
         objects ``before`` and ``after`` (when known), so that the next compute need not
         compare them again if nothing else changed them in between."""
-        if names is not None and before is self._last_params_object.get(node_id):
+        if names is not None and before is self._last_params.get(node_id):
             self._param_delta[node_id] = (after, frozenset(names))
         else:
             self._param_delta.pop(node_id, None)
@@ -246,7 +246,7 @@ class Evaluator:
         params = node.params
         if previous is None:
             changed = frozenset(params)
-        elif self._last_params_object.get(node_id) is params:  # not set since: none changed
+        elif previous is params:  # not set since: none changed
             changed = frozenset()
         elif (delta := self._param_delta.get(node_id)) is not None and delta[0] is params:
             changed = delta[1]  # one set_params since the last compute: its names
@@ -301,7 +301,6 @@ class Evaluator:
             pending[link] = _NONE
         self._last_params[node_id] = params  # (immutable: kept, not copied)
         self._param_delta.pop(node_id, None)
-        self._last_params_object[node_id] = params
         self._last_frame[node_id] = self.frame
         self._dirty.discard(node_id)
         self._needs_full.discard(node_id)

@@ -719,14 +719,16 @@ class Canvas(QObject):
             return
         views = [n.view for n in nodes]
         self.viewer.zoom_to_nodes(views)
-        narrowest = min(v.boundingRect().width() for v in views) * self.viewer.transform().m11()
+        narrowest = min(self._width_on_screen(v) for v in views)
         if 0.0 < narrowest < READABLE_NODE_WIDTH:
             factor = READABLE_NODE_WIDTH / narrowest
             self.viewer.scale(factor, factor)
 
     def node_width_on_screen(self, engine_id: str) -> float:
         """Width in screen pixels at which the node is drawn (for tests and tools)."""
-        view = self._by_engine[engine_id].view
+        return self._width_on_screen(self._by_engine[engine_id].view)
+
+    def _width_on_screen(self, view: Any) -> float:
         return view.boundingRect().width() * self.viewer.transform().m11()
 
 

@@ -57,8 +57,7 @@ _EMPTY.flags.writeable = False
 class _Block:
     """Evaluation state of one curve block: packed coefficients, tables, rows."""
 
-    __slots__ = ("all_rows", "block", "hi", "lo", "no_offset", "packed", "refresher", "spec",
-                 "table")
+    __slots__ = ("all_rows", "block", "hi", "lo", "no_offset", "packed", "refresher", "table")
 
     def __init__(self, block: CurveBlock, lo: int, samples: int | None) -> None:
         self.block = block
@@ -66,13 +65,13 @@ class _Block:
         self.hi = lo + block.count
         self.all_rows = np.arange(block.count, dtype=np.int64)
         n = block.point_count
-        self.spec = splines.make_spec(block.kind, 1, n, **dict(block.shape))
+        spec = splines.make_spec(block.kind, 1, n, **dict(block.shape))
         self.no_offset = np.full((n, 3), -0.0)  # x + -0.0 is x, bitwise
         n_segments = splines.segment_parameters(n, block.kind).size - 1
         self.packed = np.empty((n_segments, block.count, 4, 3))
         self.table = None if samples is None else np.empty(
             (block.count, table_size(n_segments, samples)), np.float32)
-        self.refresher = PointsRefresher(self.spec, self.packed, self.table)
+        self.refresher = PointsRefresher(spec, self.packed, self.table)
         self.refresh(self.all_rows, None)
 
     def refresh(self, local: np.ndarray, timed: tuple | None) -> None:
@@ -333,7 +332,6 @@ class CurveMorph(NodeType):
         blocks get spans too. Each block state is pointed at this compute's block (its
         rows that did not change read the same values from the one held before)."""
         first_block = self.set_ranges[i][0]
-        bounds = self.set_bounds[i]
         if isinstance(rows, tuple):
             start, stop = rows
             if stop <= start:
@@ -346,6 +344,7 @@ class CurveMorph(NodeType):
                 if b > a:  # the block's rows as a view of its row numbers
                     parts.append((k, self.blocks[first_block + k].all_rows[a:b], (a, b)))
         else:
+            bounds = self.set_bounds[i]
             first = int(bounds.searchsorted(rows[0], "right")) - 1
             if first == int(bounds.searchsorted(rows[-1], "right")) - 1:  # one block
                 lo = int(bounds[first])
